@@ -1,0 +1,300 @@
+"""Contact law for one pair: linear spring--dashpot with Coulomb friction.
+
+Each kernel acts on one contact and scalars, so the physics can be tested at a
+single point (``tests/test_contact.py``) and lifted to the whole system by the
+loops in :mod:`basalseis.dem.engine`.
+
+Conventions (one contact between particle ``i`` and ``j``, or ``i`` and a wall):
+
+* ``n`` is the unit vector from the centre of ``i`` towards the centre of
+  ``j`` (towards the wall), ``delta = r_i + r_j - |x_j - x_i| > 0`` the overlap.
+* ``v_rel = v_i - v_j`` and ``v_n = v_rel . n`` (positive while approaching).
+* The scalar normal force ``F_n = kn delta + eta_n v_n`` is positive when
+  repulsive; the force on ``i`` is ``-F_n n + F_t`` and ``j`` receives the
+  opposite (seed Eq. FC).
+* ``F_n`` is *not* clamped at zero: as in MFiX, the dashpot's attractive tail
+  near the end of a contact is kept, so a binary collision rebounds with
+  restitution exactly ``e_n`` in the continuum limit (clamping ``F_n >= 0``
+  would raise e = 0.6 to about 0.63).  The contact ends when the overlap
+  ``delta`` returns to zero; its tangential history is then discarded.
+* Tangential history (Cundall & Strack 1979): the spring displacement ``xi``
+  is rotated into the current tangent plane (keeping its length, as LAMMPS'
+  ``gran/hooke/history`` does), incremented by ``v_t dt``, and
+  ``F_t = -kt xi - eta_t v_t``.  If ``|F_t| > mu |F_n|`` the force is scaled
+  to the cap and the spring is reset to match it,
+  ``xi = -(F_t + eta_t v_t) / kt`` (MFiX / LAMMPS convention, ``F_n``
+  including its dashpot part).
+"""
+import math
+
+from .._numba import KERNEL, njit
+
+
+@njit(**KERNEL)
+def normal_force(delta, vn, kn, eta_n):
+    """Scalar normal contact force, Eq. FC of the seed [N].
+
+    Parameters
+    ----------
+    delta : float
+        Overlap [m] (> 0 in contact).
+    vn : float
+        Normal relative velocity ``(v_i - v_j) . n`` [m s^-1], positive while
+        the particles approach.
+    kn : float
+        Normal stiffness [N m^-1].
+    eta_n : float
+        Normal damping coefficient [N s m^-1].
+
+    Returns
+    -------
+    float
+        F_n = kn delta + eta_n v_n, positive when repulsive (not clamped).
+    """
+    return kn * delta + eta_n * vn
+
+
+@njit(**KERNEL)
+def onset_weights(delta, un, dt):
+    """Weights of the spring and dashpot at the first step of a contact.
+
+    A contact starts (and ends) part-way through a step, where the dashpot
+    force ``eta v`` jumps and the spring force ``kn delta`` has a kink.
+    Velocity Verlet integrates forces with the trapezoidal rule, which turns
+    the jump into an impulse error of order ``eta v dt`` and the kink into one
+    of order ``kn v dt^2`` per contact edge: uncorrected, the restitution of a
+    strongly damped collision (e_n = 0.05) is off by several per cent at
+    dt_factor 100, depending on where in the step the contact starts and
+    ends, and elastic collisions exchange energy at order (omega dt)^2.
+
+    If the contact began a time ``tau`` (0 < tau <= dt) before this sample,
+    weighting this sample's dashpot by ``1/2 + tau/dt`` and its spring by
+    ``(1 + tau/dt)/2`` makes the two trapezoid intervals that share it
+    integrate the true (jumping / linearly rising) forces exactly for a
+    contact at constant velocity.  The onset is recognised from the overlap
+    one step ago, ``delta - u_n dt <= 0`` (exact for the positions of velocity
+    Verlet), and ``tau = delta / u_n``.  The end of a contact is treated by
+    :func:`end_correction`.  Both are our addition to the seed/MFiX model
+    (MFiX integrates with first-order Euler and carries the O(dt) error);
+    they vanish as dt -> 0.
+
+    Parameters
+    ----------
+    delta : float
+        Overlap [m], > 0.
+    un : float
+        Normal approach velocity over the step just taken [m s^-1].
+    dt : float
+        Time step [s]; 0 (a force evaluation without a step) gives (1, 1).
+
+    Returns
+    -------
+    (float, float)
+        Spring weight in (1/2, 1] and dashpot weight in (1/2, 3/2]; (1, 1)
+        away from the onset.
+    """
+    if dt > 0.0 and un > 0.0 and delta <= un * dt:
+        frac = delta / (un * dt)
+        return 0.5 * (1.0 + frac), 0.5 + frac
+    return 1.0, 1.0
+
+
+@njit(**KERNEL)
+def end_correction(gap, un, kn, eta_n, dt):
+    """Impulse correction at the first sample after a contact ended [N].
+
+    At the first sample after the overlap vanished (``gap >= 0`` now, an
+    overlap ``delta_m = -u_n dt - gap > 0`` one step ago, ``u_n < 0`` while
+    separating) the contact ended ``tau_e = delta_m / (-u_n)`` (in (0, dt])
+    after the previous sample.  The trapezoidal rule integrated the last
+    in-contact sample's forces over a whole step; a scalar normal force
+
+        G = kn delta_m (tau_e/dt - 1)/2 + eta_n u_n (tau_e/dt - 1/2)
+
+    at this sample (along the same normal, although the grains no longer
+    touch) makes the impulse exact for a contact at constant velocity, as
+    :func:`onset_weights` does at the onset.
+
+    Parameters
+    ----------
+    gap : float
+        Current surface separation [m], >= 0.
+    un : float
+        Normal approach velocity over the step just taken [m s^-1].
+    kn : float
+        Normal stiffness [N m^-1].
+    eta_n : float
+        Normal damping coefficient [N s m^-1].
+    dt : float
+        Time step [s].
+
+    Returns
+    -------
+    float
+        Scalar normal force (positive repulsive) [N]; 0 unless the contact
+        ended during the last step.
+    """
+    if dt > 0.0 and un < 0.0:
+        delta_m = -un * dt - gap
+        if delta_m > 0.0:
+            frac = delta_m / (-un * dt)
+            return 0.5 * kn * delta_m * (frac - 1.0) + eta_n * un * (frac - 0.5)
+    return 0.0
+
+
+@njit(**KERNEL)
+def tangential_force(hist, k, nx, ny, nz, vtx, vty, vtz, utx, uty, utz, fn, kt, eta_t, mu,
+                     dt):
+    """Tangential spring--dashpot force with a Coulomb cap; updates history.
+
+    Parameters
+    ----------
+    hist : float64 array (M, 3)
+        Tangential spring displacements of all contacts [m]; row ``k`` is
+        read and updated in place.
+    k : int
+        Row of this contact.
+    nx, ny, nz : float
+        Contact normal (unit, from i to j).
+    vtx, vty, vtz : float
+        Tangential relative velocity of the contact points at the force
+        instant [m s^-1] (drives the dashpot).
+    utx, uty, utz : float
+        Tangential relative velocity over the step that just ended (the
+        half-step velocity of velocity Verlet) [m s^-1]; the spring is
+        stretched by ``u_t dt``, consistently with the positions.
+    fn : float
+        Scalar normal force [N] (its magnitude sets the cap).
+    kt : float
+        Tangential stiffness [N m^-1].
+    eta_t : float
+        Tangential damping coefficient [N s m^-1].
+    mu : float
+        Coulomb friction coefficient.
+    dt : float
+        Time step [s].
+
+    Returns
+    -------
+    (float, float, float)
+        Tangential force on particle ``i`` [N].
+    """
+    # rotate the stored displacement into the current tangent plane, keep |xi|
+    sx = hist[k, 0]
+    sy = hist[k, 1]
+    sz = hist[k, 2]
+    old = sx * sx + sy * sy + sz * sz
+    if old > 0.0:
+        proj = sx * nx + sy * ny + sz * nz
+        sx -= proj * nx
+        sy -= proj * ny
+        sz -= proj * nz
+        new = sx * sx + sy * sy + sz * sz
+        if new > 0.0:
+            scale = math.sqrt(old / new)
+            sx *= scale
+            sy *= scale
+            sz *= scale
+    sx += utx * dt
+    sy += uty * dt
+    sz += utz * dt
+    ftx = -kt * sx - eta_t * vtx
+    fty = -kt * sy - eta_t * vty
+    ftz = -kt * sz - eta_t * vtz
+    ft2 = ftx * ftx + fty * fty + ftz * ftz
+    cap = mu * abs(fn)
+    if ft2 > cap * cap:
+        ratio = cap / math.sqrt(ft2)
+        ftx *= ratio
+        fty *= ratio
+        ftz *= ratio
+        sx = -(ftx + eta_t * vtx) / kt
+        sy = -(fty + eta_t * vty) / kt
+        sz = -(ftz + eta_t * vtz) / kt
+    hist[k, 0] = sx
+    hist[k, 1] = sy
+    hist[k, 2] = sz
+    return ftx, fty, ftz
+
+
+@njit(**KERNEL)
+def contact(nx, ny, nz, delta, vrx, vry, vrz, wsx, wsy, wsz, urx, ury, urz, usx, usy, usz,
+            m_eff, kn, c_e, kt, etat_ratio, mu, dt, hist, k, frictional):
+    """Full contact force of one pair (normal + tangential) [N].
+
+    Parameters
+    ----------
+    nx, ny, nz : float
+        Unit normal from i to j.
+    delta : float
+        Overlap [m], > 0.
+    vrx, vry, vrz : float
+        ``v_i - v_j`` at the force instant [m s^-1] (for the dashpots).
+    wsx, wsy, wsz : float
+        ``r_i omega_i + r_j omega_j`` at the force instant [m s^-1] (for a
+        wall: ``r_i omega_i``).
+    urx, ury, urz, usx, usy, usz : float
+        The same two quantities over the step just taken (half-step
+        velocities) [m s^-1], which stretch the tangential spring.
+    m_eff : float
+        Effective mass ``1/(1/m_i + 1/m_j)`` [kg]; the free particle's mass
+        against a fixed particle or a wall.
+    kn : float
+        Normal stiffness [N m^-1].
+    c_e : float
+        Damping factor of :func:`basalseis.dem.material.damping_factor`;
+        ``eta_n = c_e sqrt(m_eff kn)`` (seed Eq. DAMP, pi^2 version).
+    kt : float
+        Tangential stiffness [N m^-1].
+    etat_ratio : float
+        eta_t / eta_n.
+    mu : float
+        Friction coefficient.
+    dt : float
+        Time step [s].
+    hist : float64 array (M, 3)
+        Tangential history (unused and may be empty when not ``frictional``).
+    k : int
+        History row of this contact.
+    frictional : bool
+        False skips all tangential work.
+
+    Returns
+    -------
+    fx, fy, fz : float
+        Force on ``i`` [N].
+    cx, cy, cz : float
+        ``n x F_t`` [N]; the torque on ``i`` is ``r_i (n x F_t)`` and on ``j``
+        ``r_j (n x F_t)`` [N m].
+    fn : float
+        Scalar normal force [N].
+    """
+    vn = vrx * nx + vry * ny + vrz * nz
+    un = urx * nx + ury * ny + urz * nz
+    eta_n = c_e * math.sqrt(m_eff * kn)
+    w_spring, w_dashpot = onset_weights(delta, un, dt)
+    eta_n *= w_dashpot
+    fn = normal_force(w_spring * delta, vn, kn, eta_n)
+    fx = -fn * nx
+    fy = -fn * ny
+    fz = -fn * nz
+    cx = 0.0
+    cy = 0.0
+    cz = 0.0
+    if frictional:
+        # contact-point velocity: v_rel + (r_i w_i + r_j w_j) x n, tangential part
+        vtx = vrx - vn * nx + (wsy * nz - wsz * ny)
+        vty = vry - vn * ny + (wsz * nx - wsx * nz)
+        vtz = vrz - vn * nz + (wsx * ny - wsy * nx)
+        utx = urx - un * nx + (usy * nz - usz * ny)
+        uty = ury - un * ny + (usz * nx - usx * nz)
+        utz = urz - un * nz + (usx * ny - usy * nx)
+        ftx, fty, ftz = tangential_force(hist, k, nx, ny, nz, vtx, vty, vtz, utx, uty, utz,
+                                         fn, kt, etat_ratio * eta_n, mu, dt)
+        fx += ftx
+        fy += fty
+        fz += ftz
+        cx = ny * ftz - nz * fty
+        cy = nz * ftx - nx * ftz
+        cz = nx * fty - ny * ftx
+    return fx, fy, fz, cx, cy, cz, fn

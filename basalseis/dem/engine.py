@@ -1,0 +1,443 @@
+"""The time loop: velocity Verlet over many steps inside compiled code.
+
+One call of :func:`advance` runs ``nsteps`` steps of velocity Verlet
+(Swope et al. 1982, J. Chem. Phys. 76, 637) for translation and rotation:
+
+1. ``v += dt/2 a``, ``omega += dt/2 alpha``, ``x += dt v`` (free particles);
+   periodic wrap; blow-up checks; largest displacement since the last list
+   build;
+2. rebuild the Verlet list if some particle moved more than ``skin/2``;
+3. contact forces and torques at the new positions, with the half-step
+   velocities (as LAMMPS' ``fix nve/sphere`` + ``gran/hooke/history`` do);
+4. ``v += dt/2 a``, ``omega += dt/2 alpha``.
+
+Fixed particles take part in contacts (their force is the force the flow
+exerts on them: the force plate) but are never integrated.  Gravity acts on
+free particles only and is not included in ``f``: ``f`` holds contact forces.
+
+Parallelism: the particle and pair loops run over ``nchunk`` chunks with
+``prange``.  The pair loop writes each chunk's forces into its own buffer
+(``fbuf[c]``), and the buffers are summed in chunk order, so a given thread
+count gives the same bits every run; different thread counts differ only in
+the order of the sums (round-off).
+
+Blow-up checks raise a status (see :data:`STATUS`), which the Python caller
+turns into :class:`basalseis.SimulationError` naming step and particle.
+"""
+import numpy as np
+
+from .._numba import PARALLEL, SERIAL, njit, prange
+from .contact import contact, end_correction
+from .neighbours import build
+
+#: Status codes returned by :func:`advance` in ``status[0]``.
+STATUS = {
+    0: "ok",
+    1: "non-finite position or velocity",
+    2: "overlap larger than 5 % of a diameter",
+    3: "particle left the (non-periodic) box",
+    4: "particle moved more than half the skin in one step",
+}
+OVERLAP_LIMIT = 0.05  # fraction of the smaller diameter
+
+
+@njit(**SERIAL)
+def _flag(bad, c, code, particle):
+    if bad[c, 0] == 0:
+        bad[c, 0] = code
+        bad[c, 1] = particle
+
+
+@njit(**PARALLEL)
+def kick_drift(x, v, w, f, tq, invm, invi, fixed, gravity, dt, box, periodic, x_build,
+               half_skin2, bounds, maxdisp, bad):
+    """Half kick and drift of free particles; displacement and sanity checks.
+
+    ``maxdisp[c]`` receives the largest squared displacement [m^2] since the
+    list build in chunk ``c``; ``bad[c]`` the first (code, particle) found.
+    """
+    half = 0.5 * dt
+    for c in prange(bounds.shape[0] - 1):
+        worst = 0.0
+        for i in range(bounds[c], bounds[c + 1]):
+            if fixed[i]:
+                continue
+            for a in range(3):
+                v[i, a] += half * (f[i, a] * invm[i] + gravity[a])
+                w[i, a] += half * tq[i, a] * invi[i]
+                x[i, a] += dt * v[i, a]
+            step2 = dt * dt * (v[i, 0] ** 2 + v[i, 1] ** 2 + v[i, 2] ** 2)
+            if step2 > half_skin2:
+                _flag(bad, c, 4, i)
+            d2 = 0.0
+            for a in range(3):
+                xa = x[i, a]
+                if xa != xa or v[i, a] != v[i, a] or w[i, a] != w[i, a]:
+                    _flag(bad, c, 1, i)
+                if periodic[a]:
+                    if xa < 0.0:
+                        xa += box[a]
+                        if xa >= box[a]:
+                            xa = 0.0
+                        x[i, a] = xa
+                    elif xa >= box[a]:
+                        xa -= box[a]
+                        x[i, a] = xa
+                    d = xa - x_build[i, a]
+                    d -= box[a] * np.rint(d / box[a])
+                else:
+                    if xa < 0.0 or xa > box[a]:
+                        _flag(bad, c, 3, i)
+                    d = xa - x_build[i, a]
+                d2 += d * d
+            if d2 > worst:
+                worst = d2
+        maxdisp[c] = worst
+
+
+@njit(**PARALLEL)
+def pair_forces(x, v, w, f, tq, radius, invm, invi, gravity, start, nbr, hist, rows, fbuf, tbuf, box, periodic,
+                kn, c_e, kt, etat_ratio, mu, dt, frictional, bad):
+    """Contact forces of all listed pairs into per-chunk buffers.
+
+    ``rows[c]:rows[c+1]`` are the list rows of chunk ``c``; ``fbuf[c]`` and
+    ``tbuf[c]`` (N, 3) receive its forces [N] and torques [N m] and must be
+    zero on entry.  ``dt`` is the history increment time [s] (0 for a
+    force evaluation that must not advance the tangential springs).
+    """
+    hdt = 0.5 * dt
+    for c in prange(rows.shape[0] - 1):
+        fb = fbuf[c]
+        tb = tbuf[c]
+        for i in range(rows[c], rows[c + 1]):
+            xi0 = x[i, 0]
+            xi1 = x[i, 1]
+            xi2 = x[i, 2]
+            ri = radius[i]
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                d0 = x[j, 0] - xi0
+                d1 = x[j, 1] - xi1
+                d2 = x[j, 2] - xi2
+                if periodic[0]:
+                    d0 -= box[0] * np.rint(d0 / box[0])
+                if periodic[1]:
+                    d1 -= box[1] * np.rint(d1 / box[1])
+                if periodic[2]:
+                    d2 -= box[2] * np.rint(d2 / box[2])
+                rj = radius[j]
+                rsum = ri + rj
+                dist2 = d0 * d0 + d1 * d1 + d2 * d2
+                if dist2 >= rsum * rsum:
+                    if frictional:
+                        hist[k, 0] = 0.0
+                        hist[k, 1] = 0.0
+                        hist[k, 2] = 0.0
+                    if dt > 0.0:
+                        # did the contact end during the last step?  (cheap test
+                        # first: gap < |u| dt  <=>  (d^2 - R^2)^2 < 4 R^2 |u|^2 dt^2)
+                        ur0 = v[i, 0] - v[j, 0]
+                        ur1 = v[i, 1] - v[j, 1]
+                        ur2 = v[i, 2] - v[j, 2]
+                        u2 = ur0 * ur0 + ur1 * ur1 + ur2 * ur2
+                        excess = dist2 - rsum * rsum
+                        if excess * excess < 4.0 * rsum * rsum * u2 * dt * dt:
+                            dist = np.sqrt(dist2)
+                            inv = 1.0 / dist
+                            nx = d0 * inv
+                            ny = d1 * inv
+                            nz = d2 * inv
+                            un = ur0 * nx + ur1 * ny + ur2 * nz
+                            eta_n = c_e * np.sqrt(kn / (invm[i] + invm[j]))
+                            fn = end_correction(dist - rsum, un, kn, eta_n, dt)
+                            if fn != 0.0:
+                                fb[i, 0] -= fn * nx
+                                fb[i, 1] -= fn * ny
+                                fb[i, 2] -= fn * nz
+                                fb[j, 0] += fn * nx
+                                fb[j, 1] += fn * ny
+                                fb[j, 2] += fn * nz
+                    continue
+                dist = np.sqrt(dist2)
+                delta = rsum - dist
+                if delta > OVERLAP_LIMIT * 2.0 * min(ri, rj):
+                    _flag(bad, c, 2, i)
+                inv = 1.0 / dist
+                nx = d0 * inv
+                ny = d1 * inv
+                nz = d2 * inv
+                m_eff = 1.0 / (invm[i] + invm[j])
+                # half-step relative velocities (they stretch the spring) ...
+                ur0 = v[i, 0] - v[j, 0]
+                ur1 = v[i, 1] - v[j, 1]
+                ur2 = v[i, 2] - v[j, 2]
+                us0 = ri * w[i, 0] + rj * w[j, 0]
+                us1 = ri * w[i, 1] + rj * w[j, 1]
+                us2 = ri * w[i, 2] + rj * w[j, 2]
+                # ... and predicted at t + dt with the last accelerations (they drive
+                # the dashpots: second-order restitution instead of a dt/2 lag)
+                gi = hdt if invm[i] > 0.0 else 0.0
+                gj = hdt if invm[j] > 0.0 else 0.0
+                vr0 = ur0 + hdt * (f[i, 0] * invm[i] - f[j, 0] * invm[j]) + (gi - gj) * gravity[0]
+                vr1 = ur1 + hdt * (f[i, 1] * invm[i] - f[j, 1] * invm[j]) + (gi - gj) * gravity[1]
+                vr2 = ur2 + hdt * (f[i, 2] * invm[i] - f[j, 2] * invm[j]) + (gi - gj) * gravity[2]
+                vs0 = us0
+                vs1 = us1
+                vs2 = us2
+                if frictional:
+                    vs0 += hdt * (ri * tq[i, 0] * invi[i] + rj * tq[j, 0] * invi[j])
+                    vs1 += hdt * (ri * tq[i, 1] * invi[i] + rj * tq[j, 1] * invi[j])
+                    vs2 += hdt * (ri * tq[i, 2] * invi[i] + rj * tq[j, 2] * invi[j])
+                fx, fy, fz, cx, cy, cz, fn = contact(
+                    nx, ny, nz, delta, vr0, vr1, vr2, vs0, vs1, vs2,
+                    ur0, ur1, ur2, us0, us1, us2,
+                    m_eff, kn, c_e, kt, etat_ratio, mu, dt, hist, k, frictional)
+                fb[i, 0] += fx
+                fb[i, 1] += fy
+                fb[i, 2] += fz
+                fb[j, 0] -= fx
+                fb[j, 1] -= fy
+                fb[j, 2] -= fz
+                if frictional:
+                    tb[i, 0] += ri * cx
+                    tb[i, 1] += ri * cy
+                    tb[i, 2] += ri * cz
+                    tb[j, 0] += rj * cx
+                    tb[j, 1] += rj * cy
+                    tb[j, 2] += rj * cz
+
+
+@njit(**PARALLEL)
+def reduce_kick(x, v, w, f, tq, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt, bounds,
+                wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
+                kn, c_e, kt, etat_ratio, mu, hdt, frictional, kick, bad):
+    """Sum the chunk buffers (zeroing them), add wall contacts, half kick.
+
+    ``hdt`` is the tangential-history increment time [s]; ``kick`` False
+    skips the velocity update (initial force evaluation).
+    """
+    nchunk = fbuf.shape[0]
+    nwall = wall_axis.shape[0]
+    half = 0.5 * dt
+    for c in prange(bounds.shape[0] - 1):
+        for q in range(nwall):
+            wall_fbuf[c, q, 0] = 0.0
+            wall_fbuf[c, q, 1] = 0.0
+            wall_fbuf[c, q, 2] = 0.0
+        for i in range(bounds[c], bounds[c + 1]):
+            fx = 0.0
+            fy = 0.0
+            fz = 0.0
+            tx = 0.0
+            ty = 0.0
+            tz = 0.0
+            for t in range(nchunk):
+                fx += fbuf[t, i, 0]
+                fy += fbuf[t, i, 1]
+                fz += fbuf[t, i, 2]
+                fbuf[t, i, 0] = 0.0
+                fbuf[t, i, 1] = 0.0
+                fbuf[t, i, 2] = 0.0
+                if frictional:
+                    tx += tbuf[t, i, 0]
+                    ty += tbuf[t, i, 1]
+                    tz += tbuf[t, i, 2]
+                    tbuf[t, i, 0] = 0.0
+                    tbuf[t, i, 1] = 0.0
+                    tbuf[t, i, 2] = 0.0
+            if not fixed[i]:
+                ri = radius[i]
+                for q in range(nwall):
+                    a = wall_axis[q]
+                    gap = wall_sign[q] * (x[i, a] - wall_pos[q])
+                    delta = ri - gap
+                    k = i * nwall + q
+                    if delta <= 0.0:
+                        if frictional:
+                            wall_hist[k, 0] = 0.0
+                            wall_hist[k, 1] = 0.0
+                            wall_hist[k, 2] = 0.0
+                        if hdt > 0.0:
+                            # approach velocity towards the wall over the last step
+                            un = -wall_sign[q] * v[i, a]
+                            fn = end_correction(-delta, un, kn, c_e * np.sqrt(kn / invm[i]),
+                                                hdt)
+                            if fn != 0.0:
+                                fa = wall_sign[q] * fn
+                                if a == 0:
+                                    fx += fa
+                                elif a == 1:
+                                    fy += fa
+                                else:
+                                    fz += fa
+                                wall_fbuf[c, q, a] -= fa
+                        continue
+                    if delta > OVERLAP_LIMIT * 2.0 * ri:
+                        _flag(bad, c, 2, i)
+                    nx = 0.0
+                    ny = 0.0
+                    nz = 0.0
+                    if a == 0:
+                        nx = -wall_sign[q]
+                    elif a == 1:
+                        ny = -wall_sign[q]
+                    else:
+                        nz = -wall_sign[q]
+                    # dashpots see velocities predicted at t + dt (see pair_forces)
+                    p = 0.5 * hdt
+                    wfx, wfy, wfz, cx, cy, cz, fn = contact(
+                        nx, ny, nz, delta,
+                        v[i, 0] + p * (f[i, 0] * invm[i] + gravity[0]),
+                        v[i, 1] + p * (f[i, 1] * invm[i] + gravity[1]),
+                        v[i, 2] + p * (f[i, 2] * invm[i] + gravity[2]),
+                        ri * (w[i, 0] + p * tq[i, 0] * invi[i]),
+                        ri * (w[i, 1] + p * tq[i, 1] * invi[i]),
+                        ri * (w[i, 2] + p * tq[i, 2] * invi[i]),
+                        v[i, 0], v[i, 1], v[i, 2], ri * w[i, 0], ri * w[i, 1], ri * w[i, 2],
+                        1.0 / invm[i], kn, c_e, kt, etat_ratio, mu, hdt, wall_hist, k,
+                        frictional)
+                    fx += wfx
+                    fy += wfy
+                    fz += wfz
+                    tx += ri * cx
+                    ty += ri * cy
+                    tz += ri * cz
+                    wall_fbuf[c, q, 0] -= wfx
+                    wall_fbuf[c, q, 1] -= wfy
+                    wall_fbuf[c, q, 2] -= wfz
+            f[i, 0] = fx
+            f[i, 1] = fy
+            f[i, 2] = fz
+            tq[i, 0] = tx
+            tq[i, 1] = ty
+            tq[i, 2] = tz
+            if kick and not fixed[i]:
+                for a in range(3):
+                    v[i, a] += half * (f[i, a] * invm[i] + gravity[a])
+                    w[i, a] += half * tq[i, a] * invi[i]
+
+
+@njit(**SERIAL)
+def _row_chunks(start, nchunk):
+    """Split list rows into chunks of about equal pair count."""
+    n = start.shape[0] - 1
+    total = start[n]
+    rows = np.empty(nchunk + 1, np.int64)
+    rows[0] = 0
+    i = 0
+    for c in range(1, nchunk):
+        target = (total * c) // nchunk
+        while i < n and start[i] < target:
+            i += 1
+        rows[c] = i
+    rows[nchunk] = n
+    return rows
+
+
+@njit(**SERIAL)
+def _first_bad(bad):
+    for c in range(bad.shape[0]):
+        if bad[c, 0] != 0:
+            return bad[c, 0], bad[c, 1]
+    return 0, -1
+
+
+@njit(**SERIAL)
+def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, dt,
+            box, periodic, ncell, skin, x_build, start, nbr, hist, rows, fbuf, tbuf,
+            bounds, kn, c_e, kt, etat_ratio, mu, frictional,
+            wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf, status):
+    """Advance the system by ``nsteps`` velocity-Verlet steps.
+
+    Arrays are updated in place; the (possibly rebuilt) neighbour list is
+    returned.  ``status`` (int64, 4) receives ``[code, step, particle,
+    rebuilds]``: code 0 when all steps ran, else a :data:`STATUS` code with
+    the absolute step index and the particle.
+
+    Returns
+    -------
+    start, nbr, hist, rows, steps_done
+    """
+    nchunk = bounds.shape[0] - 1
+    maxdisp = np.zeros(nchunk)
+    bad = np.zeros((nchunk, 2), np.int64)
+    half_skin2 = 0.25 * skin * skin
+    status[0] = 0
+    for s in range(nsteps):
+        kick_drift(x, v, w, f, tq, invm, invi, fixed, gravity, dt, box, periodic, x_build,
+                   half_skin2, bounds, maxdisp, bad)
+        code, particle = _first_bad(bad)
+        if code != 0:
+            status[0] = code
+            status[1] = step0 + s
+            status[2] = particle
+            return start, nbr, hist, rows, s
+        if maxdisp.max() > half_skin2:
+            start, nbr, hist = build(x, radius, fixed, box, periodic, ncell, skin, start,
+                                     nbr, hist, frictional)
+            rows = _row_chunks(start, nchunk)
+            x_build[:] = x
+            status[3] += 1
+        pair_forces(x, v, w, f, tq, radius, invm, invi, gravity, start, nbr, hist, rows, fbuf, tbuf, box,
+                    periodic, kn, c_e, kt, etat_ratio, mu, dt, frictional, bad)
+        reduce_kick(x, v, w, f, tq, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt,
+                    bounds, wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
+                    kn, c_e, kt, etat_ratio, mu, dt, frictional, True, bad)
+        code, particle = _first_bad(bad)
+        if code != 0:
+            status[0] = code
+            status[1] = step0 + s
+            status[2] = particle
+            return start, nbr, hist, rows, s + 1
+    return start, nbr, hist, rows, nsteps
+
+
+@njit(**SERIAL)
+def evaluate_forces(x, v, w, f, tq, invm, invi, radius, fixed, gravity, box, periodic,
+                    start, nbr, hist, rows, fbuf, tbuf, bounds, kn, c_e, kt, etat_ratio,
+                    mu, frictional, wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
+                    status):
+    """Forces and torques at the current state, without moving or advancing history."""
+    nchunk = bounds.shape[0] - 1
+    bad = np.zeros((nchunk, 2), np.int64)
+    pair_forces(x, v, w, f, tq, radius, invm, invi, gravity, start, nbr, hist, rows, fbuf, tbuf, box, periodic,
+                kn, c_e, kt, etat_ratio, mu, 0.0, frictional, bad)
+    reduce_kick(x, v, w, f, tq, fbuf, tbuf, invm, invi, radius, fixed, gravity, 0.0, bounds,
+                wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
+                kn, c_e, kt, etat_ratio, mu, 0.0, frictional, False, bad)
+    code, particle = _first_bad(bad)
+    status[0] = code
+    status[2] = particle
+
+
+@njit(**SERIAL)
+def elastic_energy(x, radius, start, nbr, hist, box, periodic, kn, kt, frictional,
+                   wall_axis, wall_pos, wall_sign, wall_hist, fixed):
+    """Elastic energy stored in contacts [J]: sum 1/2 kn delta^2 + 1/2 kt |xi|^2."""
+    energy = 0.0
+    n = x.shape[0]
+    for i in range(n):
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            d2 = 0.0
+            for a in range(3):
+                d = x[j, a] - x[i, a]
+                if periodic[a]:
+                    d -= box[a] * np.rint(d / box[a])
+                d2 += d * d
+            delta = radius[i] + radius[j] - np.sqrt(d2)
+            if delta > 0.0:
+                energy += 0.5 * kn * delta * delta
+                if frictional:
+                    energy += 0.5 * kt * (hist[k, 0] ** 2 + hist[k, 1] ** 2 + hist[k, 2] ** 2)
+        if not fixed[i]:
+            nwall = wall_axis.shape[0]
+            for q in range(nwall):
+                delta = radius[i] - wall_sign[q] * (x[i, wall_axis[q]] - wall_pos[q])
+                if delta > 0.0:
+                    energy += 0.5 * kn * delta * delta
+                    if frictional:
+                        k = i * nwall + q
+                        energy += 0.5 * kt * (wall_hist[k, 0] ** 2 + wall_hist[k, 1] ** 2
+                                              + wall_hist[k, 2] ** 2)
+    return energy

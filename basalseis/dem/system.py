@@ -1,0 +1,520 @@
+"""The user-facing DEM system: particles, walls, gravity, and the run loop."""
+import math
+
+import numba
+import numpy as np
+
+from ..errors import SimulationError
+from . import engine
+from .material import Material
+from .neighbours import build, cells_for
+
+_AXES = {"x": 0, "y": 1, "z": 2}
+#: Initial overlaps up to this fraction of the smaller diameter are accepted.
+OVERLAP_TOLERANCE = 0.01
+#: Default Verlet skin, in particle diameters.
+DEFAULT_SKIN = 0.1
+
+
+def _vector3(name, value):
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (3,):
+        raise ValueError(f"{name} must have 3 components (x, y, z), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {arr.tolist()}")
+    return arr
+
+
+def _per_particle(name, value, n, width, default=0.0):
+    if value is None:
+        return np.full((n, width) if width else n, default, dtype=float)
+    arr = np.asarray(value, dtype=float)
+    if width == 0:
+        if arr.ndim == 0:
+            arr = np.full(n, float(arr))
+        if arr.shape != (n,):
+            raise ValueError(f"{name} must be a scalar or have shape ({n},), got {arr.shape}")
+    else:
+        if arr.shape == (width,):
+            arr = np.tile(arr, (n, 1))
+        if arr.shape != (n, width):
+            raise ValueError(f"{name} must have shape ({n}, {width}), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite")
+    return arr.copy()
+
+
+class System:
+    """A soft-sphere DEM system in a box.
+
+    Parameters
+    ----------
+    box : sequence of 3 float
+        Box lengths (Lx, Ly, Lz) [m]; the box is [0, Lx] x [0, Ly] x [0, Lz].
+        Axes as in the seed: x streamwise, y normal to the force plate (up),
+        z spanwise.
+    periodic : sequence of 3 bool
+        Periodic axes.  A particle leaving the box along a non-periodic axis
+        stops the run with :class:`basalseis.SimulationError`.
+    gravity : sequence of 3 float
+        Gravitational acceleration [m s^-2]; can be changed between runs
+        (chutes rotate it).
+    material : Material
+        Contact material; default ``Material(0.005, 1050.0)`` (the seed's 5 mm
+        grains).
+    dt_factor : float
+        Steps per binary collision: ``dt = t_col / dt_factor`` (seed Table 1:
+        50).  Below :meth:`Material.min_dt_factor` a ``ValueError`` is raised.
+    skin : float, optional
+        Verlet-list skin [m]; default 0.1 diameter.
+
+    Notes
+    -----
+    The time step is computed from the smallest free particle present: for
+    particles of the material's diameter it is ``material.timestep(dt_factor)``;
+    a smaller particle (radius r) shortens it by ``(r / R)^(3/2)`` (kn is the
+    same for all contacts, so t_col scales with the square root of the mass).
+
+    Examples
+    --------
+    >>> import numpy as np, basalseis
+    >>> mat = basalseis.Material(0.005, 1050.0)
+    >>> sim = basalseis.dem.System(box=(0.05, 0.05, 0.05), material=mat,
+    ...                            gravity=(0.0, 0.0, 0.0))
+    >>> sim.add_particles([[0.02, 0.025, 0.025], [0.03, 0.025, 0.025]], 0.0025,
+    ...                   velocity=[[1.0, 0, 0], [-1.0, 0, 0]])
+    >>> sim.run(duration=1e-3)
+    """
+
+    def __init__(self, box, periodic=(False, False, False), gravity=(0.0, -9.81, 0.0),
+                 material=None, dt_factor=50, skin=None):
+        self.box = _vector3("box", box)
+        if np.any(self.box <= 0):
+            raise ValueError(f"box lengths must be > 0 m, got {self.box.tolist()}")
+        periodic = tuple(periodic)
+        if len(periodic) != 3 or not all(isinstance(p, (bool, np.bool_)) for p in periodic):
+            raise TypeError(f"periodic must be 3 booleans, got {periodic!r}")
+        self.periodic = np.array(periodic, dtype=np.bool_)
+        self.gravity = gravity
+        if material is None:
+            material = Material(0.005, 1050.0)
+        if not isinstance(material, Material):
+            raise TypeError(f"material must be a basalseis.Material, got {type(material).__name__}")
+        self.material = material
+        material.timestep(dt_factor)  # validates dt_factor
+        self.dt_factor = float(dt_factor)
+        if skin is None:
+            skin = DEFAULT_SKIN * material.diameter
+        if not (isinstance(skin, (int, float)) and math.isfinite(skin) and skin > 0):
+            raise ValueError(f"skin must be a finite length > 0 m, got {skin!r}")
+        self.skin = float(skin)
+        self.time = 0.0
+        self.step = 0
+        self.rebuilds = 0
+        n = 0
+        self._x = np.zeros((n, 3))
+        self._v = np.zeros((n, 3))
+        self._w = np.zeros((n, 3))
+        self._f = np.zeros((n, 3))
+        self._tq = np.zeros((n, 3))
+        self._radius = np.zeros(n)
+        self._fixed = np.zeros(n, dtype=np.bool_)
+        self._invm = np.zeros(n)
+        self._invi = np.zeros(n)
+        self._wall_axis = np.zeros(0, dtype=np.int64)
+        self._wall_pos = np.zeros(0)
+        self._wall_sign = np.zeros(0)
+        self._wall_force = np.zeros((0, 3))
+        self._start = np.zeros(1, dtype=np.int64)
+        self._nbr = np.zeros(0, dtype=np.int32)
+        self._hist = np.zeros((0, 3))
+        self._wall_hist = np.zeros((0, 3))
+        self._dirty = True
+        self._dt = None
+
+    # --- set-up ---------------------------------------------------------------
+    @property
+    def gravity(self):
+        """Gravitational acceleration (3,) [m s^-2]."""
+        return self._gravity.copy()
+
+    @gravity.setter
+    def gravity(self, value):
+        self._gravity = _vector3("gravity", value)
+
+    def add_particles(self, positions, radius, velocity=None, omega=None, fixed=None):
+        """Add spheres.
+
+        Parameters
+        ----------
+        positions : array (N, 3)
+            Centres [m], inside the box (periodic axes are wrapped).
+        radius : float or array (N,)
+            Radii [m], > 0.
+        velocity : array (N, 3) or (3,), optional
+            Velocities [m s^-1]; default zero.
+        omega : array (N, 3) or (3,), optional
+            Angular velocities [rad s^-1]; default zero.
+        fixed : bool or array (N,) of bool, optional
+            Fixed (frozen) particles take part in contacts but never move
+            (the seed's bumpy plates); default False.
+
+        Raises
+        ------
+        ValueError
+            Mismatched shapes, non-finite values, radius <= 0, centres outside
+            the box, or initial overlaps above 1 % of a diameter.
+        """
+        x = np.asarray(positions, dtype=float)
+        if x.ndim == 1 and x.shape == (3,):
+            x = x[None, :]
+        if x.ndim != 2 or x.shape[1] != 3:
+            raise ValueError(f"positions must have shape (N, 3), got {x.shape}")
+        n = x.shape[0]
+        if not np.all(np.isfinite(x)):
+            raise ValueError("positions must be finite")
+        r = _per_particle("radius", radius, n, 0)
+        if np.any(r <= 0):
+            raise ValueError("radius must be > 0 m for every particle")
+        v = _per_particle("velocity", velocity, n, 3)
+        w = _per_particle("omega", omega, n, 3)
+        if fixed is None:
+            fx = np.zeros(n, dtype=np.bool_)
+        else:
+            fx = np.asarray(fixed)
+            if fx.ndim == 0:
+                fx = np.full(n, bool(fx))
+            if fx.shape != (n,) or fx.dtype.kind not in "bi":
+                raise ValueError(f"fixed must be a bool or a bool array of shape ({n},)")
+            fx = fx.astype(np.bool_)
+        v[fx] = 0.0
+        w[fx] = 0.0
+        x = x.copy()
+        for a in range(3):
+            if self.periodic[a]:
+                x[:, a] = np.mod(x[:, a], self.box[a])
+            elif np.any((x[:, a] < 0) | (x[:, a] > self.box[a])):
+                bad = int(np.flatnonzero((x[:, a] < 0) | (x[:, a] > self.box[a]))[0])
+                raise ValueError(f"positions: particle {bad} lies outside the box along "
+                                 f"{'xyz'[a]} (allowed 0 to {self.box[a]:g} m)")
+        mass = self.material.density * 4.0 / 3.0 * np.pi * r**3
+        inertia = 0.4 * mass * r**2
+        old_n = self.n_particles
+        self._x = np.concatenate([self._x, x])
+        self._v = np.concatenate([self._v, v])
+        self._w = np.concatenate([self._w, w])
+        self._f = np.concatenate([self._f, np.zeros((n, 3))])
+        self._tq = np.concatenate([self._tq, np.zeros((n, 3))])
+        self._radius = np.concatenate([self._radius, r])
+        self._fixed = np.concatenate([self._fixed, fx])
+        self._invm = np.concatenate([self._invm, np.where(fx, 0.0, 1.0 / mass)])
+        self._invi = np.concatenate([self._invi, np.where(fx, 0.0, 1.0 / inertia)])
+        nw = len(self._wall_axis)
+        if self.material.frictional and nw:
+            self._wall_hist = np.concatenate([self._wall_hist, np.zeros((n * nw, 3))])
+        self._dt = None
+        self._dirty = True
+        try:
+            self._check_geometry()
+            self._check_overlaps()
+        except ValueError:
+            self._truncate(old_n)
+            raise
+
+    def add_wall(self, axis, position, normal=1):
+        """Add a flat, fixed, frictional wall perpendicular to an axis.
+
+        Parameters
+        ----------
+        axis : {"x", "y", "z"} or int
+            Axis normal to the wall (must not be periodic).
+        position : float
+            Wall coordinate along ``axis`` [m].
+        normal : {+1, -1}
+            Side on which particles live: +1 above (coordinate > position).
+
+        Notes
+        -----
+        Wall contacts follow the same law as particle contacts with the
+        particle's own mass as effective mass.  Adding a wall clears the
+        tangential history of existing wall contacts.
+        """
+        a = _AXES.get(axis, axis) if isinstance(axis, str) else axis
+        if a not in (0, 1, 2):
+            raise ValueError(f"axis must be 'x', 'y', 'z' or 0-2, got {axis!r}")
+        if self.periodic[a]:
+            raise ValueError(f"axis {'xyz'[a]} is periodic; a wall needs a non-periodic axis")
+        if normal not in (1, -1):
+            raise ValueError(f"normal must be +1 or -1, got {normal!r}")
+        if not (0.0 <= float(position) <= self.box[a]):
+            raise ValueError(f"position must lie in the box (0 to {self.box[a]:g} m)")
+        self._wall_axis = np.append(self._wall_axis, np.int64(a))
+        self._wall_pos = np.append(self._wall_pos, float(position))
+        self._wall_sign = np.append(self._wall_sign, float(normal))
+        self._wall_force = np.zeros((len(self._wall_axis), 3))
+        nw = len(self._wall_axis)
+        self._wall_hist = np.zeros((self.n_particles * nw if self.material.frictional else 0, 3))
+        self._dirty = True
+
+    def _truncate(self, n):
+        for name in ("_x", "_v", "_w", "_f", "_tq", "_radius", "_fixed", "_invm", "_invi"):
+            setattr(self, name, getattr(self, name)[:n])
+        nw = len(self._wall_axis)
+        if self.material.frictional and nw:
+            self._wall_hist = self._wall_hist[: n * nw]
+
+    def _cutoff(self):
+        return 2.0 * float(self._radius.max()) + self.skin
+
+    def _check_geometry(self):
+        cut = self._cutoff()
+        for a in range(3):
+            if self.periodic[a] and self.box[a] <= 2.0 * cut:
+                raise ValueError(
+                    f"box along periodic axis {'xyz'[a]} ({self.box[a]:g} m) must exceed two "
+                    f"contact cutoffs (2 x {cut:g} m) for the minimum-image convention")
+
+    def _check_overlaps(self):
+        start, nbr, _ = build(self._x, self._radius, self._fixed, self.box, self.periodic,
+                              cells_for(self.box, self._cutoff()), 0.0,
+                              np.zeros(1, np.int64), np.zeros(0, np.int32), np.zeros((0, 3)),
+                              False)
+        if len(nbr) == 0:
+            return
+        i = np.repeat(np.arange(self.n_particles), np.diff(start))
+        j = nbr.astype(np.int64)
+        d = self._x[j] - self._x[i]
+        for a in range(3):
+            if self.periodic[a]:
+                d[:, a] -= self.box[a] * np.rint(d[:, a] / self.box[a])
+        delta = self._radius[i] + self._radius[j] - np.linalg.norm(d, axis=1)
+        rel = delta / (2.0 * np.minimum(self._radius[i], self._radius[j]))
+        k = int(np.argmax(rel))
+        if rel[k] > OVERLAP_TOLERANCE:
+            raise ValueError(
+                f"positions: particles {i[k]} and {j[k]} overlap by {100 * rel[k]:.3g} % of a "
+                f"diameter (at most {100 * OVERLAP_TOLERANCE:g} % accepted)")
+
+    # --- state ----------------------------------------------------------------
+    @property
+    def n_particles(self):
+        """Number of particles (free and fixed)."""
+        return self._x.shape[0]
+
+    @property
+    def positions(self):
+        """Centres (N, 3) [m] (a copy)."""
+        return self._x.copy()
+
+    @positions.setter
+    def positions(self, value):
+        x = _per_particle("positions", value, self.n_particles, 3)
+        self._x[:] = x
+        self._dirty = True
+
+    @property
+    def velocities(self):
+        """Velocities (N, 3) [m s^-1] (a copy)."""
+        return self._v.copy()
+
+    @velocities.setter
+    def velocities(self, value):
+        v = _per_particle("velocities", value, self.n_particles, 3)
+        v[self._fixed] = 0.0
+        self._v[:] = v
+        self._dirty = True
+
+    @property
+    def omegas(self):
+        """Angular velocities (N, 3) [rad s^-1] (a copy)."""
+        return self._w.copy()
+
+    @omegas.setter
+    def omegas(self, value):
+        w = _per_particle("omegas", value, self.n_particles, 3)
+        w[self._fixed] = 0.0
+        self._w[:] = w
+        self._dirty = True
+
+    @property
+    def radius(self):
+        """Radii (N,) [m] (a copy)."""
+        return self._radius.copy()
+
+    @property
+    def fixed(self):
+        """Fixed-particle mask (N,) (a copy)."""
+        return self._fixed.copy()
+
+    @property
+    def masses(self):
+        """Particle masses (N,) [kg]."""
+        return self.material.density * 4.0 / 3.0 * np.pi * self._radius**3
+
+    @property
+    def forces(self):
+        """Contact force on each particle at the current step (N, 3) [N].
+
+        Gravity is not included.  For fixed particles this is the force the
+        flow exerts on them (summed over a frozen plate: the basal force).
+        """
+        self._ensure_forces()
+        return self._f.copy()
+
+    @property
+    def torques(self):
+        """Contact torque on each particle (N, 3) [N m]."""
+        self._ensure_forces()
+        return self._tq.copy()
+
+    @property
+    def wall_forces(self):
+        """Force exerted by the particles on each planar wall (n_walls, 3) [N]."""
+        self._ensure_forces()
+        return self._wall_force.copy()
+
+    @property
+    def dt(self):
+        """Time step [s]: ``t_col / dt_factor`` for the smallest free particle."""
+        if self._dt is None:
+            dt = self.material.timestep(self.dt_factor)
+            free = ~self._fixed
+            if np.any(free):
+                rmin = float(self._radius[free].min())
+                if rmin < self.material.radius:
+                    dt *= (rmin / self.material.radius) ** 1.5
+            self._dt = dt
+        return self._dt
+
+    def kinetic_energy(self):
+        """Translational plus rotational kinetic energy of free particles [J]."""
+        free = ~self._fixed
+        m = self.masses[free]
+        r = self._radius[free]
+        trans = 0.5 * np.sum(m * np.sum(self._v[free] ** 2, axis=1))
+        rot = 0.5 * np.sum(0.4 * m * r**2 * np.sum(self._w[free] ** 2, axis=1))
+        return float(trans + rot)
+
+    def elastic_energy(self):
+        """Elastic energy stored in the contact springs [J] (normal and tangential)."""
+        self._ensure_forces()
+        return float(engine.elastic_energy(
+            self._x, self._radius, self._start, self._nbr, self._hist, self.box, self.periodic,
+            self.material.kn, self.material.kt, self.material.frictional, self._wall_axis,
+            self._wall_pos, self._wall_sign, self._wall_hist, self._fixed))
+
+    def potential_energy(self):
+        """Gravitational potential energy of free particles, -sum m g.x [J]."""
+        free = ~self._fixed
+        return float(-np.sum(self.masses[free] * (self._x[free] @ self._gravity)))
+
+    def momentum(self):
+        """Total linear momentum of free particles (3,) [kg m s^-1]."""
+        free = ~self._fixed
+        return (self.masses[free][:, None] * self._v[free]).sum(axis=0)
+
+    # --- running --------------------------------------------------------------
+    def _layout(self):
+        nchunk = max(1, min(numba.get_num_threads(), self.n_particles))
+        bounds = np.linspace(0, self.n_particles, nchunk + 1).astype(np.int64)
+        return nchunk, bounds
+
+    def _rebuild(self):
+        mat = self.material
+        self._ncell = cells_for(self.box, self._cutoff())
+        self._start, self._nbr, self._hist = build(
+            self._x, self._radius, self._fixed, self.box, self.periodic, self._ncell,
+            self.skin, self._start, self._nbr, self._hist, mat.frictional)
+        self._x_build = self._x.copy()
+        self.rebuilds += 1
+
+    def _prepare(self):
+        """Rebuild lists and buffers and evaluate forces after any change of state."""
+        if self.n_particles == 0:
+            raise ValueError("the system has no particles: call add_particles first")
+        nchunk, bounds = self._layout()
+        if not self._dirty and self._bounds.shape == bounds.shape:
+            return
+        self._check_geometry()
+        self._rebuild()
+        self._bounds = bounds
+        self._rows = engine._row_chunks(self._start, nchunk)
+        n = self.n_particles
+        self._fbuf = np.zeros((nchunk, n, 3))
+        self._tbuf = np.zeros((nchunk, n, 3))
+        nw = len(self._wall_axis)
+        self._wall_fbuf = np.zeros((nchunk, nw, 3))
+        status = np.zeros(4, np.int64)
+        mat = self.material
+        engine.evaluate_forces(
+            self._x, self._v, self._w, self._f, self._tq, self._invm, self._invi, self._radius,
+            self._fixed, self._gravity, self.box, self.periodic, self._start, self._nbr,
+            self._hist, self._rows, self._fbuf, self._tbuf, self._bounds, mat.kn,
+            mat.damping_factor, mat.kt, mat.etat_ratio, mat.friction, mat.frictional,
+            self._wall_axis, self._wall_pos, self._wall_sign, self._wall_hist, self._wall_fbuf,
+            status)
+        self._wall_force = self._wall_fbuf.sum(axis=0)
+        self._dirty = False
+        self._raise_for(status, self.step)
+
+    def _ensure_forces(self):
+        if self.n_particles and self._dirty:
+            self._prepare()
+
+    def _raise_for(self, status, step):
+        code = int(status[0])
+        if code == 0:
+            return
+        p = int(status[2])
+        reason = engine.STATUS.get(code, f"status {code}")
+        raise SimulationError(
+            f"simulation stopped at step {step} (t = {self.time:.6g} s): particle {p} "
+            f"{reason} (position {self._x[p].tolist()} m, velocity {self._v[p].tolist()} m/s). "
+            f"Check the time step (dt_factor), stiffness and initial overlaps.",
+            step=step, particle=p)
+
+    def run(self, steps=None, duration=None):
+        """Advance the simulation.
+
+        Parameters
+        ----------
+        steps : int, optional
+            Number of time steps.
+        duration : float, optional
+            Simulated time [s]; rounded to the nearest whole number of steps.
+            Give exactly one of ``steps`` and ``duration``.
+
+        Raises
+        ------
+        basalseis.SimulationError
+            On a blow-up (non-finite state, overlap above 5 % of a diameter,
+            a particle leaving a non-periodic box, or moving more than half
+            the skin in one step), naming the step and the particle.
+        """
+        if (steps is None) == (duration is None):
+            raise ValueError("give exactly one of steps and duration")
+        if steps is None:
+            if not (isinstance(duration, (int, float)) and math.isfinite(duration)
+                    and duration >= 0):
+                raise ValueError(f"duration must be a finite time >= 0 s, got {duration!r}")
+            steps = int(round(duration / self.dt))
+        if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 0:
+            raise ValueError(f"steps must be an integer >= 0, got {steps!r}")
+        self._prepare()
+        if steps == 0:
+            return
+        mat = self.material
+        status = np.zeros(4, np.int64)
+        dt = self.dt
+        self._start, self._nbr, self._hist, self._rows, done = engine.advance(
+            int(steps), self.step, self._x, self._v, self._w, self._f, self._tq, self._invm,
+            self._invi, self._radius, self._fixed, self._gravity, dt, self.box, self.periodic,
+            self._ncell, self.skin, self._x_build, self._start, self._nbr, self._hist,
+            self._rows, self._fbuf, self._tbuf, self._bounds, mat.kn, mat.damping_factor,
+            mat.kt, mat.etat_ratio, mat.friction, mat.frictional, self._wall_axis,
+            self._wall_pos, self._wall_sign, self._wall_hist, self._wall_fbuf, status)
+        self.step += int(done)
+        self.time += int(done) * dt
+        self.rebuilds += int(status[3])
+        self._wall_force = self._wall_fbuf.sum(axis=0)
+        self._raise_for(status, int(status[1]))

@@ -1,0 +1,23 @@
+"""Exceptions raised by basalseis."""
+
+
+class SimulationError(RuntimeError):
+    """A simulation became unphysical or numerically unstable and was stopped.
+
+    Raised instead of letting NaNs or runaway particles reach memory or disk.
+
+    Parameters
+    ----------
+    message : str
+        What went wrong.
+    step : int or None
+        The time-step index (counted from the start of the simulation) at which
+        the problem was detected.
+    particle : int or None
+        Index of the offending particle (as passed to ``add_particles``).
+    """
+
+    def __init__(self, message, step=None, particle=None):
+        super().__init__(message)
+        self.step = step
+        self.particle = particle

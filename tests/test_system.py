@@ -1,0 +1,231 @@
+"""System-level physics: conservation, settling, stiff cases, blow-ups, bad input."""
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import basalseis
+from basalseis.dem import Material, System
+from basalseis.dem.packing import bumpy_plate, loose_lattice, slab_volume_fraction
+from naive import normal_forces
+
+D = 0.005
+R = D / 2
+
+
+def dense_gas(dt_factor=100, n_side=8, spacing=1.25, seed=0, restitution=1.0, friction=0.0,
+              jitter=0.2):
+    mat = Material(D, 1050.0, restitution=restitution, friction=friction)
+    L = n_side * spacing * D
+    sim = System(box=(L, L, L), periodic=(True, True, True), gravity=(0, 0, 0), material=mat,
+                 dt_factor=dt_factor)
+    x = loose_lattice([0, 0, 0], [L, L, L], D, spacing=spacing, jitter=jitter, seed=seed)
+    rng = np.random.default_rng(seed)
+    v = rng.normal(0, 1.0, x.shape)
+    v -= v.mean(axis=0)
+    sim.add_particles(x, R, velocity=v, omega=rng.normal(0, 100.0, x.shape))
+    return sim
+
+
+def test_energy_conserved_elastic_frictionless_gas():
+    """e_n = 1, mu = 0: total energy drifts < 1e-6 over 1e5 steps (dt_factor 100).
+
+    Drift = mean energy of the last tenth minus that of the first tenth, over
+    samples every 100 steps (the instantaneous value also carries the
+    bounded O((omega dt)^2) oscillation of velocity Verlet inside contacts,
+    ~8e-7 here).  About 4000 collisions happen.  At dt_factor 50 the drift is
+    ~1e-5 (benchmarks/error_vs_runtime.py).
+    """
+    sim = dense_gas(dt_factor=100)
+    energy = []
+    for _ in range(1000):
+        sim.run(steps=100)
+        energy.append(sim.kinetic_energy() + sim.elastic_energy())
+    energy = np.array(energy)
+    drift = (energy[-100:].mean() - energy[:100].mean()) / energy[0]
+    assert abs(drift) < 1e-6
+    assert sim.step == 100_000
+
+
+def test_momentum_conserved_periodic_box():
+    """Pairwise forces (Newton's third law, one buffer sum per particle):
+    momentum is conserved to round-off even with friction and damping."""
+    sim = dense_gas(restitution=0.6, friction=0.5, dt_factor=50)
+    p_scale = np.sum(sim.masses[:, None] * np.abs(sim.velocities))
+    p0 = sim.momentum()
+    sim.run(steps=5000)
+    assert np.all(np.abs(sim.momentum() - p0) < 1e-12 * p_scale)
+    assert sim.kinetic_energy() > 0
+
+
+def test_forces_match_naive_reference():
+    """Kernel forces at a snapshot equal the brute-force Eq. FC sum."""
+    sim = dense_gas(restitution=0.6, friction=0.0, spacing=1.006, jitter=0.005, n_side=5)
+    sim.run(steps=200)
+    assert np.count_nonzero(np.abs(sim.forces).sum(axis=1)) > 50  # many contacts
+    ref = normal_forces(sim.positions, sim.velocities, sim.radius, sim.masses, sim.fixed,
+                        sim.box, sim.periodic, sim.material.kn, sim.material.damping_factor)
+    sim._dirty = True  # re-evaluate at the current state with the current velocities
+    np.testing.assert_allclose(sim.forces, ref, rtol=1e-9, atol=1e-12 * np.abs(ref).max())
+
+
+def _poured_bed(n_side=10, n=2000, seed=1):
+    mat = Material(D, 1050.0, kn=1e4)  # softer springs: 10x larger dt, overlap < 3e-4 d
+    height = 2.2 * n / (0.3 * n_side**2 / (math.pi / 6)) * D + 3 * D
+    sim = System(box=(n_side * D, height + 2 * D, n_side * D), periodic=(True, False, True),
+                 material=mat)
+    sim.add_particles(bumpy_plate(n_side * D, n_side * D, D, seed=seed), R, fixed=True)
+    bed = loose_lattice([0, 2 * D, 0], [n_side * D, height, n_side * D], D, n=n, seed=seed + 1)
+    sim.add_particles(bed, R, velocity=np.random.default_rng(seed).normal(0, 0.05, bed.shape))
+    return sim
+
+
+def test_settling_packing_fraction_and_plate_force():
+    """~2000 grains poured on a frozen bumpy layer come to rest with
+    0.57 <= Phi <= 0.64 (random loose to random close packing) and the frozen
+    layer carries the bed weight within 1 % (no side walls: in periodic x, z
+    the plate is the only support)."""
+    sim = _poured_bed()
+    free = ~sim.fixed
+    weight = sim.masses[free].sum() * 9.81
+    for _ in range(40):
+        sim.run(duration=0.01)
+        if sim.kinetic_energy() < 1e-6 * weight * D:
+            break
+    # at rest: the kinetic energy is below 1e-5 of the work to lift the bed by d
+    assert sim.kinetic_energy() < 1e-5 * weight * D
+    load = np.mean([(sim.run(steps=50), sim.forces[sim.fixed].sum(axis=0))[1]
+                    for _ in range(20)], axis=0)
+    assert -load[1] == pytest.approx(weight, rel=1e-2)
+    assert abs(load[0]) < 1e-2 * weight and abs(load[2]) < 1e-2 * weight
+    y = sim.positions[free, 1]
+    top = np.sort(y)[-50:].mean()
+    area = sim.box[0] * sim.box[2]
+    phi = slab_volume_fraction(sim.positions[free], R, 3 * D, top - 3 * D, area)
+    assert 0.57 <= phi <= 0.64
+
+
+def max_overlap(mat, speed, m_eff):
+    w0 = math.sqrt(mat.kn / m_eff)
+    zeta = mat.damping_factor / 2
+    return speed / w0 * math.exp(-zeta * math.acos(zeta) / math.sqrt(1 - zeta**2))
+
+
+@pytest.mark.parametrize("kn", [1e2, 1e4, 1e6, 1e8, 1e10])
+@pytest.mark.parametrize("speed", [0.1, 2.0, 20.0])
+@pytest.mark.parametrize("e", [0.01, 0.6, 1.0])
+def test_stiff_and_extreme_cases(kn, speed, e):
+    """With the automatic time step every case is stable: it rebounds with e_n
+    (0.5 %) when the analytic maximum overlap is below the 5 % blow-up limit,
+    and stops with a SimulationError naming step and particle when above."""
+    mat = Material(D, 1050.0, kn=kn, restitution=e, friction=0.3)
+    sim = System(box=(0.5, 0.5, 0.5), gravity=(0, 0, 0), material=mat, dt_factor=50)
+    sim.add_particles([[0.2, 0.25, 0.25], [0.2 + D + 2.5 * speed * sim.dt, 0.25, 0.25]], R,
+                      velocity=[[0, 0, 0], [-speed, 0, 0]], fixed=[True, False])
+    overlap = max_overlap(mat, speed, mat.mass) / D
+    if speed * sim.dt > 0.5 * sim.skin or overlap > 0.06:
+        with pytest.raises(basalseis.SimulationError) as info:
+            sim.run(duration=3 * mat.wall_collision_time)
+        assert info.value.particle == 1 and info.value.step >= 0
+        assert "step" in str(info.value) and "particle 1" in str(info.value)
+        return
+    if overlap > 0.04:
+        pytest.skip("analytic maximum overlap too close to the 5 % limit")
+    sim.run(duration=3 * mat.wall_collision_time)
+    assert np.all(np.isfinite(sim.velocities))
+    assert sim.velocities[1, 0] == pytest.approx(e, rel=5e-3) if e >= 0.05 else True
+    assert sim.velocities[1, 0] / speed == pytest.approx(e, rel=2e-2, abs=2e-3)
+
+
+def test_blow_up_reports_step_and_particle():
+    mat = Material(D, 1050.0)
+    sim = System(box=(0.05, 0.05, 0.05), gravity=(0, 0, 0), material=mat)
+    sim.add_particles([[0.01, 0.025, 0.025], [0.03, 0.025, 0.025]], R,
+                      velocity=[[0, 0, 0], [0, 0, 0]])
+    sim.run(steps=10)
+    sim.velocities = [[0, 0, 0], [0, 200.0, 0]]  # leaves the box
+    with pytest.raises(basalseis.SimulationError, match="particle 1") as info:
+        sim.run(steps=10_000)
+    assert info.value.particle == 1
+    assert 10 < info.value.step < 10_000
+
+
+def test_particle_leaving_box():
+    sim = System(box=(0.05, 0.05, 0.05), gravity=(0, -9.81, 0))
+    sim.add_particles([[0.025, 0.004, 0.025]], R)
+    with pytest.raises(basalseis.SimulationError, match="left the"):
+        sim.run(duration=0.1)
+
+
+@pytest.mark.parametrize("call, match", [
+    (lambda s: s.add_particles(np.zeros((3, 2)), R), "positions"),
+    (lambda s: s.add_particles(np.full((2, 3), 0.02), [R, R, R]), "radius"),
+    (lambda s: s.add_particles([[0.01, 0.01, 0.01]], -R), "radius"),
+    (lambda s: s.add_particles([[0.01, 0.01, 0.01]], R, velocity=np.zeros((2, 3))), "velocity"),
+    (lambda s: s.add_particles([[0.01, 0.2, 0.01]], R), "outside the box"),
+    (lambda s: s.add_particles([[0.01, 0.01, 0.01], [0.012, 0.01, 0.01]], R), "overlap"),
+    (lambda s: s.add_particles([[np.nan, 0.01, 0.01]], R), "finite"),
+    (lambda s: s.run(steps=10, duration=1.0), "exactly one"),
+    (lambda s: s.run(), "exactly one"),
+    (lambda s: s.run(steps=-1), "steps"),
+    (lambda s: s.add_wall("x", 0.0), "periodic"),
+])
+def test_bad_input(call, match):
+    sim = System(box=(0.05, 0.05, 0.05), periodic=(True, False, True))
+    with pytest.raises(ValueError, match=match):
+        call(sim)
+
+
+def test_bad_constructor_arguments():
+    with pytest.raises(ValueError, match="box"):
+        System(box=(0.05, -1, 0.05))
+    with pytest.raises(ValueError, match="gravity"):
+        System(box=(0.05, 0.05, 0.05), gravity=(0, 1))
+    with pytest.raises(TypeError, match="material"):
+        System(box=(0.05, 0.05, 0.05), material="glass")
+    with pytest.raises(ValueError, match="skin"):
+        System(box=(0.05, 0.05, 0.05), skin=-1.0)
+    with pytest.raises(ValueError, match="periodic"):
+        System(box=(0.012, 0.05, 0.05), periodic=(True, False, False)).add_particles(
+            [[0.005, 0.01, 0.01]], R)
+
+
+def test_frictionless_keeps_no_history():
+    sim = dense_gas(friction=0.0)
+    sim.run(steps=10)
+    assert sim._hist.shape == (0, 3)
+    sim2 = dense_gas(friction=0.5)
+    sim2.run(steps=10)
+    assert sim2._hist.shape == (len(sim2._nbr), 3)
+
+
+_DETERMINISM = """
+import numpy as np, sys
+sys.path.insert(0, {tests!r})
+from test_system import dense_gas
+sim = dense_gas(restitution=0.6, friction=0.5, dt_factor=50, spacing=1.06, jitter=0.05)
+sim.run(steps=3000)
+np.save({out!r}, np.concatenate([sim.positions, sim.velocities, sim.omegas]))
+"""
+
+
+def _run_with_threads(threads, out, tmp_path):
+    env = dict(os.environ, NUMBA_NUM_THREADS=str(threads))
+    code = _DETERMINISM.format(tests=os.path.dirname(__file__), out=str(out))
+    subprocess.run([sys.executable, "-c", code], check=True, env=env, cwd=tmp_path)
+    return np.load(out)
+
+
+def test_deterministic_for_fixed_threads_and_close_across(tmp_path):
+    a = _run_with_threads(2, tmp_path / "a.npy", tmp_path)
+    b = _run_with_threads(2, tmp_path / "b.npy", tmp_path)
+    c = _run_with_threads(1, tmp_path / "c.npy", tmp_path)
+    np.testing.assert_array_equal(a, b)  # same thread count: same bits
+    # another thread count sums the chunk buffers in another order; 3000 steps
+    # of a dense frictional gas amplify that round-off, so positions agree to
+    # ~1e-9 m (2e-7 d), not to the bit
+    n = len(a) // 3
+    np.testing.assert_allclose(a[:n], c[:n], rtol=0, atol=1e-9)
