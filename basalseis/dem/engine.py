@@ -161,7 +161,7 @@ def pair_forces(x, v, w, f, tq, radius, invm, invi, gravity, start, nbr, hist, r
                 dist = np.sqrt(dist2)
                 delta = rsum - dist
                 if delta > OVERLAP_LIMIT * 2.0 * min(ri, rj):
-                    _flag(bad, c, 2, i)
+                    _flag(bad, c, 2, i if invm[i] > 0.0 else j)  # name a free one
                 inv = 1.0 / dist
                 nx = d0 * inv
                 ny = d1 * inv

@@ -1,0 +1,347 @@
+"""Tests of basalseis.spectra: PSD normalisation, Lambda, f_mean, f_c, tau_p.
+
+Each tolerance is justified where it is used. Sampling-error tolerances are
+set at four or more standard deviations of the estimator, and the random
+records come from fixed seeds, so the tests are deterministic.
+"""
+import math
+import warnings
+
+import numpy as np
+import pytest
+import scipy.signal
+import xarray as xr
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from basalseis import spectra
+
+FS = 1000.0  # Hz, sampling rate of the synthetic records
+
+
+def make_run(force_y, sample_rate=FS, **attrs):
+    """A minimal run Dataset following the project's run convention."""
+    n = len(force_y)
+    force_y = np.asarray(force_y, dtype=float)
+    variables = {
+        name: ("time", values, {"units": "N", "long_name": f"basal force, {name[-1]} component"})
+        for name, values in (("force_x", 0.3 * force_y + 1.0), ("force_y", force_y), ("force_z", -force_y))
+    }
+    return xr.Dataset(
+        variables,
+        coords={"time": ("time", np.arange(n) / sample_rate, {"units": "s", "long_name": "time"})},
+        attrs={"sample_rate": sample_rate, "plate_area": 0.04, "diameter": 5e-3, **attrs},
+    )
+
+
+def ornstein_uhlenbeck(n, tau, sample_rate, rng, sigma=1.0):
+    """Exact discretisation of an OU process (AR(1), stationary start)."""
+    a = math.exp(-1.0 / (sample_rate * tau))
+    noise = rng.normal(0.0, sigma * math.sqrt(1.0 - a * a), n)
+    x, _ = scipy.signal.lfilter([1.0], [1.0, -a], noise, zi=[a * rng.normal(0.0, sigma)])
+    return x
+
+
+# --------------------------------------------------------------------------
+# PSD normalisation
+# --------------------------------------------------------------------------
+@settings(max_examples=60, deadline=None)
+@given(n=st.integers(4, 3000), seed=st.integers(0, 2**32 - 1),
+       mean=st.floats(-1e3, 1e3), scale=st.floats(1e-3, 1e3))
+def test_parseval_periodogram(n, seed, mean, scale):
+    x = mean + scale * np.random.default_rng(seed).normal(size=n)
+    f, p = spectra.psd(x, FS)
+    # Exact identity (rfft Parseval with the one-sided doubling); rounding of
+    # a float64 FFT of <= 3000 points is ~1e-14 relative, so 1e-10 is safe.
+    assert np.sum(p) * (f[1] - f[0]) == pytest.approx(np.var(x), rel=1e-10)
+    assert f[0] == 0.0 and f[-1] <= FS / 2
+    assert len(f) == n // 2 + 1
+
+
+def test_psd_matches_seed_equation():
+    # Seed Eq. (PSD): P = (N / fs) |F~|^2 with F~ = DFT / N (two-sided); the
+    # one-sided PSD is twice that between 0 Hz and Nyquist. Exact to rounding.
+    x = np.random.default_rng(1).normal(3.0, 1.0, 512)
+    f, p = spectra.psd(x, FS)
+    ft = np.fft.rfft(x - x.mean()) / x.size
+    seed_two_sided = x.size / FS * np.abs(ft) ** 2
+    np.testing.assert_allclose(p[1:-1], 2 * seed_two_sided[1:-1], rtol=1e-12)
+    np.testing.assert_allclose(p[-1], seed_two_sided[-1], rtol=1e-12)
+
+
+def test_welch_and_rms_levels_for_white_noise():
+    # White noise of variance 1 has one-sided PSD S = 2 / fs. Welch averages
+    # K ~ 63 Hann segments per bin, so the bin-averaged level over 2049 bins
+    # has a relative error well below 1 %; 3 % is > 5 sigma.
+    x = np.random.default_rng(2).normal(size=2**17)
+    s = 2.0 / FS
+    f, pw = spectra.psd(x, FS, method="welch", segment_duration=4.096)
+    assert np.mean(pw[1:-1]) == pytest.approx(s, rel=0.03)
+    assert np.sum(pw) * (f[1] - f[0]) == pytest.approx(np.var(x), rel=0.03)
+    # The seed's RMS over segments: each segment periodogram is exponential
+    # (chi^2, 2 dof) with mean S, so mean(P^2) = 2 S^2 -- same budget.
+    _, pr = spectra.psd(x, FS, method="rms", segment_duration=4.096)
+    assert np.mean(pr[1:-1] ** 2) == pytest.approx(2 * s**2, rel=0.05)
+
+
+def test_all_input_types_agree():
+    rng = np.random.default_rng(3)
+    x = 50.0 + rng.normal(size=1024)
+    ds = make_run(x)
+    da = ds["force_y"]
+    da_attrs = xr.DataArray(x, dims="time", attrs={"sample_rate": FS})
+    ref = spectra.psd(x, FS)[1]
+    for record in (ds, da_attrs):  # sample rate from Dataset / DataArray attrs: identical bits
+        np.testing.assert_array_equal(spectra.psd(record)[1], ref)
+        assert spectra.fluctuation(record) == spectra.fluctuation(x, FS)
+        assert spectra.mean_frequency(record) == spectra.mean_frequency(x, FS)
+    # From the time coordinate the rate carries the coordinate's rounding
+    # (~1e-16 relative), hence 1e-12.
+    np.testing.assert_allclose(spectra.psd(da)[1], ref, rtol=1e-12)
+    assert spectra.mean_frequency(da) == pytest.approx(spectra.mean_frequency(x, FS), rel=1e-12)
+    # component= picks another variable; "x" abbreviates "force_x".
+    np.testing.assert_array_equal(spectra.psd(ds, component="x")[1], spectra.psd(0.3 * x + 1.0, FS)[1])
+    np.testing.assert_array_equal(spectra.psd(ds, component="force_z")[1], spectra.psd(-x, FS)[1])
+    # A DataArray with a component dimension is selected by label.
+    stacked = xr.concat([ds["force_x"], ds["force_y"]], dim="component").assign_coords(component=["x", "y"])
+    np.testing.assert_array_equal(spectra.psd(stacked, FS, component="y")[1], ref)
+
+
+# --------------------------------------------------------------------------
+# Lambda
+# --------------------------------------------------------------------------
+def test_lambda_white_noise():
+    n, s, m = 2**16, 2.0, 10.0
+    x = m + s * np.random.default_rng(4).normal(size=n)
+    df = FS / n
+    for fmin in (1.0, 10.0):  # the seed's Lambda_1 and Lambda_2
+        k_min = math.ceil(fmin / df)
+        band_fraction = 1.0 - (2 * k_min - 1) / n  # share of a flat PSD's bins in [fmin, Nyquist]
+        expected = s**2 / m**2 * band_fraction
+        # Sampling error: the sample variance has relative std sqrt(2/n)
+        # = 0.55 %, the sample mean adds 0.16 %; 3 % is > 5 sigma.
+        assert spectra.fluctuation(x, FS, fmin=fmin) == pytest.approx(expected, rel=0.03)
+    # With fmin = 0 (DC still excluded) Lambda is var/mean^2 by Parseval,
+    # to rounding error.
+    assert spectra.fluctuation(x, FS, fmin=0.0) == pytest.approx(np.var(x) / np.mean(x) ** 2, rel=1e-10)
+
+
+def test_lambda_band_is_additive():
+    # Bands [0, 100] and (100, Nyquist] partition the bins, so the two Lambdas
+    # add up to the full one up to rounding.
+    x = 5.0 + np.random.default_rng(5).normal(size=4000)
+    whole = spectra.fluctuation(x, FS, fmin=0.0)
+    low = spectra.fluctuation(x, FS, fmin=0.0, fmax=100.0)
+    high = spectra.fluctuation(x, FS, fmin=100.0 + 1e-6)
+    assert low + high == pytest.approx(whole, rel=1e-12)
+
+
+def test_fmin_for_diameter():
+    # The seed's choices: 1 Hz for 5 mm grains, 10 Hz for 0.5 mm (exact arithmetic).
+    assert spectra.fmin_for_diameter(5e-3) == pytest.approx(1.0, rel=1e-15)
+    assert spectra.fmin_for_diameter(0.5e-3) == pytest.approx(10.0, rel=1e-15)
+    np.testing.assert_allclose(spectra.fmin_for_diameter([5e-3, 1e-3]), [1.0, 5.0], rtol=1e-15)
+
+
+# --------------------------------------------------------------------------
+# Mean frequency
+# --------------------------------------------------------------------------
+@pytest.mark.parametrize("cycles", [1, 37, 250, 511])
+def test_mean_frequency_pure_tone(cycles):
+    n = 1024
+    t = np.arange(n) / FS
+    tone = cycles * FS / n  # a whole number of cycles: all power in one bin
+    x = 100.0 + 3.0 * np.sin(2 * np.pi * tone * t + 0.3)
+    # Off-tone bins hold only FFT rounding (~1e-13 of the tone amplitude), so
+    # f_mean equals the tone to ~1e-10 relative.
+    assert spectra.mean_frequency(x, FS) == pytest.approx(tone, rel=1e-9)
+
+
+def test_mean_frequency_off_bin_tone_with_taper():
+    # A tone between bins leaks; a Hann-windowed Welch estimate confines the
+    # leakage to a few bins either side, so f_mean is within 1 % of the tone
+    # (the residual sidelobe weight at 1/f^3 decay is below 0.5 %).
+    t = np.arange(2**14) / FS
+    x = np.sin(2 * np.pi * 123.4 * t)
+    assert spectra.mean_frequency(x, FS, method="welch") == pytest.approx(123.4, rel=0.01)
+
+
+def test_mean_frequency_two_tones():
+    # Eq. (FMEAN) weights amplitudes, not powers: tones of amplitude 1 and 3
+    # at f1 and f2 give (f1 + 3 f2) / 4, exact to rounding.
+    n = 2000
+    t = np.arange(n) / FS
+    f1, f2 = 50.0, 200.0
+    x = np.cos(2 * np.pi * f1 * t) + 3 * np.cos(2 * np.pi * f2 * t)
+    assert spectra.mean_frequency(x, FS) == pytest.approx((f1 + 3 * f2) / 4, rel=1e-9)
+
+
+# --------------------------------------------------------------------------
+# Corner frequency
+# --------------------------------------------------------------------------
+@pytest.mark.parametrize("corner", [3.0, 10.0, 37.0, 100.0])
+def test_corner_of_lorentzian(corner):
+    f = np.linspace(0.0, 1000.0, 200001)
+    p = 2.5 / (1.0 + (f / corner) ** 2)
+    # Noise-free input: the only error is log binning (10 per decade), the
+    # 3-bin running mean and log-log interpolation, measured below 0.4 %;
+    # 1 % leaves margin.
+    assert spectra.corner_frequency_from_psd(f, p) == pytest.approx(corner, rel=0.01)
+
+
+def test_corner_of_ornstein_uhlenbeck():
+    tau = 1.0 / (2 * np.pi * 10.0)  # analytic corner 1/(2 pi tau) = 10 Hz
+    n = 2**20
+    x = 20.0 + ornstein_uhlenbeck(n, tau, FS, np.random.default_rng(6))
+    # The AR(1) spectrum's half-power point at fs/fc = 100 is 10.03 Hz, 0.3 %
+    # from the continuous corner. With 128 Welch segments the plateau (mean
+    # of the ~10 PSD values in the lowest decade) has relative std about
+    # 1/sqrt(10 * 128 * 0.7) = 3.5 % (measured 3.5 % over 30 seeds), and so
+    # does f_c: 10 % is ~3 sigma, and this seed is fixed.
+    fc = spectra.corner_frequency(x, FS, segment_duration=n / FS / 128)
+    assert fc == pytest.approx(1.0 / (2 * np.pi * tau), rel=0.10)
+
+
+def test_corner_undefined_for_white_noise():
+    x = np.random.default_rng(7).normal(size=2**14)
+    with pytest.warns(RuntimeWarning, match="corner"):
+        assert math.isnan(spectra.corner_frequency(x, FS))
+
+
+def test_log_bin_preserves_linear_psd():
+    # The bin value is the mean of its members at their mean frequency, so a
+    # PSD linear in f is reproduced exactly (to rounding).
+    f = np.arange(0, 5001) * 0.1
+    c, p = spectra.log_bin(f, 2.0 + 3.0 * f, bins_per_decade=7)
+    np.testing.assert_allclose(p, 2.0 + 3.0 * c, rtol=1e-12)
+    assert np.all(np.diff(c) > 0) and c[0] == pytest.approx(0.1)
+
+
+# --------------------------------------------------------------------------
+# Scaling laws (property-based)
+# --------------------------------------------------------------------------
+scales = st.floats(1e-3, 1e3).flatmap(lambda v: st.sampled_from([v, -v]))
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), c=scales)
+def test_scaling_laws(seed, c):
+    x = 10.0 + np.random.default_rng(seed).normal(size=777)
+    # Multiplying F by c multiplies every FFT coefficient by c: P scales by
+    # c^2 and Lambda, f_mean are invariant, up to float64 rounding (~1e-14
+    # relative per operation over < 1000 terms); 1e-10 is a generous bound.
+    f, p = spectra.psd(x, FS)
+    _, pc = spectra.psd(c * x, FS)
+    np.testing.assert_allclose(pc, c**2 * p, rtol=1e-10, atol=1e-10 * c**2 * p.max())
+    assert spectra.fluctuation(c * x, FS) == pytest.approx(spectra.fluctuation(x, FS), rel=1e-10)
+    assert spectra.mean_frequency(c * x, FS) == pytest.approx(spectra.mean_frequency(x, FS), rel=1e-10)
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), offset=st.floats(-1e3, 1e3))
+def test_psd_invariant_to_offset(seed, offset):
+    # The mean is removed before transforming, so adding a constant changes
+    # nothing but rounding (relative to the fluctuation, offsets <= 1e3
+    # cost < 1e-12).
+    x = np.random.default_rng(seed).normal(size=500)
+    _, p = spectra.psd(x, FS)
+    _, po = spectra.psd(x + offset, FS)
+    np.testing.assert_allclose(po[1:], p[1:], rtol=1e-8, atol=1e-12 * p.max())
+
+
+# --------------------------------------------------------------------------
+# Particle time scale and spectrogram
+# --------------------------------------------------------------------------
+def test_particle_timescale():
+    d, kn, rho = 5e-3, 1e6, 2500.0
+    expected = math.sqrt(rho * d**3 / kn)  # Eq. (tau_p) rearranged: 1.7678e-5 s
+    assert spectra.particle_timescale(d, kn, rho) == pytest.approx(expected, rel=1e-14)
+    assert expected == pytest.approx(1.7677669529663688e-05, rel=1e-12)
+    mass = rho * math.pi * d**3 / 6
+    assert expected == pytest.approx(math.sqrt(6 / math.pi) * math.sqrt(mass / kn), rel=1e-14)
+    # tau_p scales as d^(3/2) at fixed kn and as d at kn proportional to d.
+    np.testing.assert_allclose(spectra.particle_timescale(np.array([d, d / 10]), np.array([kn, kn / 10]), rho),
+                               [expected, expected / 10], rtol=1e-14)
+    ds = make_run(np.ones(8), kn=kn, density=rho)
+    assert spectra.particle_timescale(ds) == pytest.approx(expected, rel=1e-14)
+
+
+def test_spectrogram():
+    n = 2**14
+    x = 5.0 + np.random.default_rng(8).normal(size=n)
+    ds = make_run(x)
+    spec = spectra.spectrogram(ds, segment_duration=0.256)
+    assert spec.dims == ("frequency", "time")
+    assert spec.attrs["units"] == "N^2/Hz" and spec.attrs["long_name"]
+    assert spec["frequency"].attrs["units"] == "Hz" and spec["time"].attrs["units"] == "s"
+    assert spec.sizes["frequency"] == 129
+    # Segments of the Welch estimate, averaged: the same numbers exactly.
+    _, pw = spectra.psd(x, FS, method="welch", segment_duration=0.256)
+    np.testing.assert_allclose(spec.mean("time").values, pw, rtol=1e-12)
+    assert np.all(np.diff(spec["time"].values) > 0)
+
+
+# --------------------------------------------------------------------------
+# Bad input
+# --------------------------------------------------------------------------
+GOOD = 10.0 + np.random.default_rng(9).normal(size=256)
+
+
+@pytest.mark.parametrize("rate", [-1.0, 0.0, float("nan"), float("inf")])
+def test_bad_sample_rate_value(rate):
+    with pytest.raises(ValueError, match="sample_rate"):
+        spectra.psd(GOOD, rate)
+
+
+@pytest.mark.parametrize("rate", ["1000", True, None])
+def test_bad_sample_rate_type(rate):
+    with pytest.raises((TypeError, ValueError), match="sample_rate"):
+        spectra.psd(GOOD, rate)
+
+
+@pytest.mark.parametrize(
+    "call, error, match",
+    [
+        (lambda: spectra.psd(np.ones((4, 64)), FS), ValueError, "one-dimensional"),
+        (lambda: spectra.psd(np.r_[GOOD, np.nan], FS), ValueError, "NaN"),
+        (lambda: spectra.psd(np.r_[GOOD, np.inf], FS), ValueError, "NaN or infinite"),
+        (lambda: spectra.psd(GOOD + 1j, FS), TypeError, "force"),
+        (lambda: spectra.psd(np.array(["a", "b", "c", "d"]), FS), TypeError, "force"),
+        (lambda: spectra.psd(GOOD[:3], FS), ValueError, "at least 4"),
+        (lambda: spectra.psd(GOOD, FS, method="fft"), ValueError, "method"),
+        (lambda: spectra.psd(GOOD, FS, method="welch", segment_duration=10.0), ValueError, "segment_duration"),
+        (lambda: spectra.psd(GOOD, FS, method="welch", overlap=1.0), ValueError, "overlap"),
+        (lambda: spectra.psd(GOOD, FS, detrend="quadratic"), ValueError, "detrend"),
+        (lambda: spectra.fluctuation(GOOD, FS, fmin=100.0, fmax=50.0), ValueError, "fmin"),
+        (lambda: spectra.fluctuation(GOOD, FS, fmin=500.0), ValueError, "fmin"),
+        (lambda: spectra.fluctuation(GOOD, FS, fmin=-1.0), ValueError, "fmin"),
+        (lambda: spectra.fluctuation(GOOD, FS, fmax=600.0), ValueError, "fmax"),
+        (lambda: spectra.fluctuation(GOOD - GOOD.mean(), FS), ValueError, "zero mean"),
+        (lambda: spectra.fluctuation(GOOD, FS, windw="hann"), TypeError, "windw"),
+        (lambda: spectra.mean_frequency(np.full(64, 3.0), FS), ValueError, "fluctuate"),
+        (lambda: spectra.psd(make_run(GOOD), component="force_w"), ValueError, "component"),
+        (lambda: spectra.psd(make_run(GOOD).assign_attrs(sample_rate=-5.0)), ValueError, "sample_rate"),
+        (lambda: spectra.psd(xr.DataArray(GOOD, dims="time")), ValueError, "sample_rate"),
+        (lambda: spectra.fmin_for_diameter(-5e-3), ValueError, "diameter"),
+        (lambda: spectra.particle_timescale(0.0, 1e6, 2500.0), ValueError, "diameter"),
+        (lambda: spectra.particle_timescale(5e-3, -1.0, 2500.0), ValueError, "kn"),
+        (lambda: spectra.particle_timescale(5e-3, 1e6, float("nan")), ValueError, "density"),
+        (lambda: spectra.corner_frequency(GOOD, FS, fraction=1.5), ValueError, "fraction"),
+        (lambda: spectra.corner_frequency(GOOD, FS, smooth=2), ValueError, "smooth"),
+        (lambda: spectra.corner_frequency(GOOD, FS, plateau_band=(5.0, 1.0)), ValueError, "plateau_band"),
+        (lambda: spectra.log_bin([0.0, 1.0], [1.0, 1.0], bins_per_decade=0), ValueError, "bins_per_decade"),
+    ],
+)
+def test_bad_input(call, error, match):
+    with pytest.raises(error, match=match):
+        call()
+
+
+def test_dataset_without_sample_rate_needs_one():
+    ds = make_run(GOOD).drop_vars("time")
+    del ds.attrs["sample_rate"]
+    with pytest.raises(ValueError, match="sample_rate"):
+        spectra.psd(ds)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        spectra.psd(ds, FS)  # given explicitly it works, silently
