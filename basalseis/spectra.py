@@ -1,0 +1,1006 @@
+"""Spectra of basal-force records: PSD, fluctuation Lambda, mean and corner frequency.
+
+Every public function takes a force record as a 1-D NumPy array, a 1-D
+:class:`xarray.DataArray` or a run :class:`xarray.Dataset`, together with the
+sampling rate in Hz (``sample_rate``). For a Dataset the variable is chosen with
+``component=`` (``"force_y"`` unless told; ``"x"``, ``"y"``, ``"z"`` are
+short for ``"force_x"`` ...), and ``sample_rate=None`` takes
+``ds.attrs["sample_rate"]``. A DataArray supplies its rate from
+``attrs["sample_rate"]`` or, failing that, from a uniform ``time``
+coordinate in seconds.
+
+The work is split the usual way: ``psd``, ``fluctuation``, ``mean_frequency``
+and ``corner_frequency`` validate a record and compute its spectrum; the
+``*_from_psd`` functions are the pure arithmetic on a spectrum that is already
+known, so a caller with one PSD can derive every metric from it without
+recomputing the FFT.
+
+Conventions
+-----------
+PSDs are one-sided, in N^2/Hz, normalised so that
+
+    sum_k P(f_k) * df = var(F)          (Parseval)
+
+where the sum runs over every frequency bin from 0 to the Nyquist frequency,
+``df`` is the bin spacing and ``var`` is the variance of the de-meaned record
+(``numpy.var``, ddof = 0). For the default single periodogram this holds to
+rounding error; for Welch averages it holds in expectation. "Integrals" of a
+PSD in this module are that rectangle-rule sum over bin centres, which is what
+makes Parseval exact; bins whose centre frequency lies in ``[fmin, fmax]`` are
+included whole.
+
+References
+----------
+.. [1] Zrelak, P., Breard, E. C. P., & Dufek, J. Basal force fluctuations and
+   granular rheology: linking macroscopic descriptions of granular flows to bed
+   forces with implications for monitoring signals. *JGR: Earth Surface*.
+   Section "Wall Analyses", Eqs. (PSD), (Lambda), (FMEAN) and (tau_p).
+.. [2] Welch, P. D. (1967). The use of fast Fourier transform for the
+   estimation of power spectra: a method based on time averaging over short,
+   modified periodograms. *IEEE Transactions on Audio and Electroacoustics*,
+   15(2), 70-73.
+.. [3] Percival, D. B., & Walden, A. T. (1993). *Spectral Analysis for
+   Physical Applications*. Cambridge University Press.
+"""
+from __future__ import annotations
+
+import numbers
+import warnings
+
+import numpy as np
+import scipy.fft
+import scipy.ndimage
+import scipy.signal
+import xarray as xr
+
+__all__ = [
+    "PSD_UNITS",
+    "REFERENCE_DIAMETER",
+    "REFERENCE_FMIN",
+    "psd",
+    "fluctuation",
+    "fluctuation_from_psd",
+    "fmin_for_diameter",
+    "mean_frequency",
+    "mean_frequency_from_psd",
+    "corner_frequency",
+    "corner_frequency_from_psd",
+    "log_bin",
+    "particle_timescale",
+    "spectrogram",
+]
+
+#: UDUNITS string of a force power spectral density.
+PSD_UNITS = "N^2/Hz"
+
+#: Grain diameter (m) at which the seed integrates Lambda from 1 Hz.
+REFERENCE_DIAMETER = 5.0e-3
+#: Lower integration bound (Hz) of Lambda for ``REFERENCE_DIAMETER`` grains.
+REFERENCE_FMIN = 1.0
+
+_METHODS = ("periodogram", "welch", "rms")
+_DETRENDS = ("constant", "linear")
+_DEFAULT_SEGMENTS = 8  # default segment length: record length / 8
+_CORNER_SEGMENTS = 32  # corner_frequency's default: record length / 32
+
+
+# --------------------------------------------------------------------------
+# Input handling
+# --------------------------------------------------------------------------
+def _component_name(component):
+    """Variable name for ``component`` ("y" -> "force_y"; names pass through)."""
+    if not isinstance(component, str):
+        raise TypeError(f"component must be a str such as 'force_y' or 'y'; got {component!r}")
+    if component in ("x", "y", "z"):
+        return f"force_{component}"
+    return component
+
+
+def _component_letter(component):
+    """Component letter for ``component`` ("force_y" -> "y")."""
+    name = _component_name(component)
+    if name.startswith("force_") and name[6:] in ("x", "y", "z"):
+        return name[6:]
+    return name
+
+
+def _check_positive(value, name, unit):
+    """Return ``value`` as a float after checking it is a finite number > 0."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name} must be a real number in {unit}; got {value!r}")
+    value = float(value)
+    if not np.isfinite(value) or value <= 0.0:
+        raise ValueError(f"{name} must be a finite number > 0 {unit}; got {value!r}")
+    return value
+
+
+def _rate_from_time(da):
+    """Sampling rate (Hz) from a uniform ``time`` coordinate, or None."""
+    if "time" not in da.coords or da["time"].size < 2:
+        return None
+    t = np.asarray(da["time"].values)
+    if t.dtype.kind in "mM":  # datetime64 or timedelta64
+        dt = np.diff(t) / np.timedelta64(1, "s")
+    elif t.dtype.kind in "iuf":
+        dt = np.diff(t.astype(np.float64))
+    else:
+        return None
+    step = float(np.median(dt))
+    if not np.isfinite(step) or step <= 0 or np.max(np.abs(dt - step)) > 1e-6 * step:
+        return None
+    return dt.size / float(np.sum(dt))  # the mean step rounds least
+
+
+def _as_array(data, name):
+    """Validate a 1-D, finite, real series and return it as float64."""
+    arr = np.asarray(data)
+    if arr.dtype.kind not in "iuf":
+        raise TypeError(f"{name} must hold real numbers (force in N); got dtype {arr.dtype}")
+    if arr.ndim != 1:
+        raise ValueError(
+            f"{name} must be one-dimensional (a single time series); got shape {arr.shape}. "
+            "Pass a run Dataset whole and choose the variable with component=."
+        )
+    if arr.size < 4:
+        raise ValueError(f"{name} must have at least 4 samples; got {arr.size}")
+    finite = np.isfinite(arr)
+    if not finite.all():
+        raise ValueError(
+            f"{name} contains {arr.size - int(finite.sum())} NaN or infinite values; "
+            "spectra need a complete, finite record"
+        )
+    return arr.astype(np.float64, copy=False)
+
+
+def _resolve(force, sample_rate, component="force_y", name="force"):
+    """Turn any accepted input into ``(x, fs)``.
+
+    Parameters
+    ----------
+    force : array_like, xarray.DataArray or xarray.Dataset
+        Force record (N).
+    sample_rate : float or None
+        Sampling rate (Hz); None takes it from the xarray metadata.
+    component : str
+        Dataset variable (or DataArray ``component`` label) to use.
+    name : str
+        Parameter name used in error messages.
+
+    Returns
+    -------
+    x : numpy.ndarray of float64, shape (n,)
+        The force samples (N).
+    fs : float
+        Sampling rate (Hz).
+    """
+    if isinstance(force, xr.Dataset):
+        var = _component_name(component)
+        if var not in force.data_vars:
+            raise ValueError(
+                f"component: the Dataset has no variable {var!r}; "
+                f"it has {sorted(map(str, force.data_vars))}"
+            )
+        da = force[var]
+        if sample_rate is None:
+            sample_rate = force.attrs["sample_rate"] if "sample_rate" in force.attrs else _rate_from_time(da)
+        data = da.values
+    elif isinstance(force, xr.DataArray):
+        da = force
+        if "component" in da.dims:
+            letter = _component_letter(component)
+            labels = [str(c) for c in np.atleast_1d(da["component"].values)] if "component" in da.coords else []
+            if letter not in labels:
+                raise ValueError(f"component: {letter!r} is not among the DataArray's components {labels}")
+            da = da.sel(component=letter)
+        if sample_rate is None:
+            sample_rate = force.attrs["sample_rate"] if "sample_rate" in force.attrs else _rate_from_time(da)
+        data = da.values
+    else:
+        data = force
+    if sample_rate is None:
+        raise ValueError(
+            "sample_rate is required (Hz, > 0): it was not given and could not be read "
+            "from attrs['sample_rate'] or a uniform 'time' coordinate"
+        )
+    fs = _check_positive(sample_rate, "sample_rate", "Hz")
+    return _as_array(data, name), fs
+
+
+def _segment_samples(n, fs, segment_duration):
+    """Samples per segment from ``segment_duration`` (s); default n // 8."""
+    if segment_duration is None:
+        nperseg = n // _DEFAULT_SEGMENTS
+        return nperseg if nperseg >= 8 else n
+    duration = _check_positive(segment_duration, "segment_duration", "s")
+    nperseg = int(round(duration * fs))
+    if not 4 <= nperseg <= n:
+        raise ValueError(
+            f"segment_duration must lie in [{4 / fs:g}, {n / fs:g}] s "
+            f"(4 samples to the whole record); got {duration:g} s"
+        )
+    return nperseg
+
+
+def _overlap_samples(nperseg, overlap):
+    """Samples of overlap between segments from ``overlap`` (fraction)."""
+    if isinstance(overlap, (bool, np.bool_)) or not isinstance(overlap, numbers.Real):
+        raise TypeError(f"overlap must be a real fraction in [0, 1); got {overlap!r}")
+    if not 0.0 <= float(overlap) < 1.0:
+        raise ValueError(f"overlap must be a fraction in [0, 1); got {overlap!r}")
+    return min(int(float(overlap) * nperseg), nperseg - 1)
+
+
+def _window_array(window, n):
+    """Window samples of length ``n`` from a scipy name/tuple or an array."""
+    if isinstance(window, (str, tuple)):
+        try:
+            return scipy.signal.get_window(window, n, fftbins=True)
+        except ValueError as exc:
+            raise ValueError(f"window: {exc}") from None
+    w = np.asarray(window, dtype=np.float64)
+    if w.shape != (n,):
+        raise ValueError(f"window must be a name or an array of length {n}; got shape {w.shape}")
+    if not np.all(np.isfinite(w)) or not np.any(w):
+        raise ValueError("window must be finite and not all zero")
+    return w
+
+
+def _periodogram(x, fs, w):
+    """One-sided periodogram of the rows of ``x`` (time on the last axis).
+
+    Parameters
+    ----------
+    x : numpy.ndarray of float64, shape (..., n)
+        De-trended force samples (N).
+    fs : float
+        Sampling rate (Hz).
+    w : numpy.ndarray of float64, shape (n,)
+        Data window (dimensionless).
+
+    Returns
+    -------
+    f : numpy.ndarray, shape (n // 2 + 1,)
+        Frequencies k fs / n (Hz).
+    p : numpy.ndarray, shape (..., n // 2 + 1)
+        One-sided PSD (N^2/Hz): ``2 |X_k|^2 / (fs sum w^2)``, not doubled at
+        0 Hz and (n even) at the Nyquist frequency.
+    """
+    n = x.shape[-1]
+    spec = scipy.fft.rfft(x * w, axis=-1)
+    p = spec.real**2 + spec.imag**2
+    p *= 2.0 / (fs * float(np.dot(w, w)))
+    p[..., 0] *= 0.5
+    if n % 2 == 0:
+        p[..., -1] *= 0.5
+    return np.arange(p.shape[-1]) * fs / n, p
+
+
+def _psd_rows(x, fs, method, window, segment_duration, overlap, detrend):
+    """PSD along the last axis of ``x`` (1-D or 2-D); see :func:`psd`."""
+    if method not in _METHODS:
+        raise ValueError(f"method must be one of {_METHODS}; got {method!r}")
+    if detrend not in _DETRENDS:
+        raise ValueError(f"detrend must be one of {_DETRENDS}; got {detrend!r}")
+    n = x.shape[-1]
+    if method == "periodogram":
+        if segment_duration is not None:
+            raise ValueError("segment_duration applies to method='welch' or 'rms' only")
+        w = _window_array("boxcar" if window is None else window, n)
+        xd = scipy.signal.detrend(x, axis=-1, type=detrend)
+        return _periodogram(xd, fs, w)
+    nperseg = _segment_samples(n, fs, segment_duration)
+    noverlap = _overlap_samples(nperseg, overlap)
+    w = _window_array("hann" if window is None else window, nperseg)
+    if method == "welch":
+        f, p = scipy.signal.welch(
+            x, fs=fs, window=w, nperseg=nperseg, noverlap=noverlap,
+            detrend=detrend, scaling="density", axis=-1, average="mean",
+        )
+        return f, p
+    f, _, sxx = scipy.signal.spectrogram(
+        x, fs=fs, window=w, nperseg=nperseg, noverlap=noverlap,
+        detrend=detrend, scaling="density", axis=-1, mode="psd",
+    )
+    return f, np.sqrt(np.mean(sxx**2, axis=-1))
+
+
+# --------------------------------------------------------------------------
+# PSD
+# --------------------------------------------------------------------------
+def psd(force, sample_rate=None, *, method="periodogram", window=None,
+        segment_duration=None, overlap=0.5, detrend="constant", component="force_y"):
+    r"""One-sided power spectral density of a force record.
+
+    Parameters
+    ----------
+    force : array_like, xarray.DataArray or xarray.Dataset
+        Force record (N), 1-D in time; a run Dataset uses ``component``.
+    sample_rate : float, optional
+        Sampling rate (Hz), > 0. Taken from the xarray metadata when None.
+    method : {"periodogram", "welch", "rms"}
+        ``"periodogram"`` (default): one periodogram of the whole record, the
+        seed's Eq. (PSD); Parseval holds exactly. ``"welch"``: mean of the
+        periodograms of windowed, overlapping segments [2]_ (less scatter,
+        coarser resolution; Parseval in expectation). ``"rms"``: root mean
+        square of the same segment periodograms, the "RMS PSD" of the seed's
+        figures. For Gaussian noise each segment periodogram is chi-squared
+        with two degrees of freedom, so the RMS exceeds the mean (Welch) by a
+        factor sqrt(2); use it to compare with the seed's figures, not for
+        absolute levels.
+    window : str, tuple or array_like, optional
+        Data window (dimensionless), a :func:`scipy.signal.get_window` name or
+        samples. Default ``"boxcar"`` for the periodogram, ``"hann"`` for the
+        segment methods. The PSD is divided by ``sum(window**2)``, so any
+        window preserves the expected variance.
+    segment_duration : float, optional
+        Segment length (s) for ``"welch"`` and ``"rms"``; default one eighth
+        of the record. It sets the resolution df = 1 / segment_duration (Hz).
+    overlap : float
+        Fraction of a segment shared with the next, in [0, 1); default 0.5.
+    detrend : {"constant", "linear"}
+        Removed from the record (or each segment) before transforming:
+        the mean (default) or a least-squares line (N). With ``"linear"``
+        Parseval holds for the variance of the de-trended record.
+    component : str
+        Dataset variable, ``"force_y"`` by default; ``"x"``, ``"y"`` or
+        ``"z"`` abbreviate ``"force_x"`` etc.
+
+    Returns
+    -------
+    frequency : numpy.ndarray, shape (m,)
+        Frequencies from 0 to at most the Nyquist frequency (Hz), uniform step df.
+    power : numpy.ndarray, shape (m,)
+        One-sided PSD (N^2/Hz), with ``sum(power) * df == var(force)``.
+
+    Raises
+    ------
+    ValueError
+        Non-positive ``sample_rate``, a record that is not 1-D or holds NaNs,
+        a segment longer than the record, or an unknown ``method``.
+    TypeError
+        Non-numeric ``force`` or ``sample_rate``.
+
+    Notes
+    -----
+    With :math:`X_k = \sum_n (F_n - \bar F) w_n e^{-2\pi i k n / N}` the
+    periodogram is
+
+    .. math:: P(f_k) = \frac{2 |X_k|^2}{f_s \sum_n w_n^2}, \quad f_k = k f_s / N,
+
+    without the factor 2 at :math:`f_0 = 0` and, for even N, at the Nyquist
+    frequency. The seed writes :math:`P = (N/\Delta f) |\tilde F|^2` with
+    :math:`\Delta f` the sampling frequency; taking
+    :math:`\tilde F_k = X_k / N` (the normalised DFT, boxcar window) that is
+    :math:`|X_k|^2/(N f_s)`, the two-sided density. The one-sided PSD here
+    is twice that at interior frequencies, and both integrate to the variance
+    (Parseval): :math:`\sum_k P(f_k)\,\Delta f = \mathrm{var}(F)`, with
+    :math:`\Delta f = f_s/N` the bin spacing. Published absolute levels
+    often differ by exactly this factor of two.
+
+    References
+    ----------
+    .. [1] Zrelak, Breard & Dufek, *JGR: Earth Surface*, Eq. (PSD).
+    .. [2] Welch (1967), *IEEE Trans. Audio Electroacoust.* 15(2), 70-73.
+    .. [3] Percival & Walden (1993), *Spectral Analysis for Physical
+       Applications*, chapter 6 (periodogram, WOSA).
+    """
+    x, fs = _resolve(force, sample_rate, component)
+    return _psd_rows(x, fs, method, window, segment_duration, overlap, detrend)
+
+
+def _uniform_step(frequency, name="frequency"):
+    """Bin spacing (Hz) of a uniform, increasing, non-negative frequency grid."""
+    f = np.asarray(frequency, dtype=np.float64)
+    if f.ndim != 1 or f.size < 2:
+        raise ValueError(f"{name} must be a 1-D grid of at least 2 frequencies (Hz)")
+    df = f[1] - f[0]
+    if not np.isfinite(df) or df <= 0 or f[0] < 0:
+        raise ValueError(f"{name} must start at >= 0 Hz and increase")
+    if np.max(np.abs(np.diff(f) - df)) > 1e-6 * df:
+        raise ValueError(f"{name} must be uniformly spaced (Hz)")
+    return f, float(df)
+
+
+def _check_power(power, frequency):
+    p = np.asarray(power)
+    if p.dtype.kind not in "iuf":
+        raise TypeError(f"power must hold real numbers (N^2/Hz); got dtype {p.dtype}")
+    p = p.astype(np.float64, copy=False)
+    if p.shape != np.shape(frequency):
+        raise ValueError(f"power must have the shape of frequency {np.shape(frequency)}; got {p.shape}")
+    if not np.all(np.isfinite(p)) or np.any(p < 0):
+        raise ValueError("power must be finite and non-negative (N^2/Hz)")
+    return p
+
+
+# --------------------------------------------------------------------------
+# Lambda
+# --------------------------------------------------------------------------
+def fmin_for_diameter(diameter, *, reference_diameter=REFERENCE_DIAMETER, reference_fmin=REFERENCE_FMIN):
+    r"""Size-dependent lower bound of the Lambda integral, fmin proportional to 1/d.
+
+    The seed integrates Lambda from 1 Hz for 5 mm grains and from 10 Hz for
+    0.5 mm grains because spectra shift to higher frequency in proportion to
+    1/d at equal inertial number [1]_. This generalises the two choices to
+
+    .. math:: f_{min} = f_{ref}\, d_{ref} / d .
+
+    Parameters
+    ----------
+    diameter : float or array_like
+        Grain diameter (m), > 0.
+    reference_diameter : float
+        Diameter (m) whose lower bound is ``reference_fmin``; default 5e-3 m.
+    reference_fmin : float
+        Lower bound (Hz) for ``reference_diameter``; default 1 Hz.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        Lower integration bound (Hz): 1 Hz at 5 mm, 10 Hz at 0.5 mm.
+
+    Examples
+    --------
+    >>> fmin_for_diameter(0.5e-3)
+    10.0
+
+    References
+    ----------
+    .. [1] Zrelak, Breard & Dufek, *JGR: Earth Surface*, Fig. Lambda_I(c)
+       and the paragraph after Eq. (tau_p).
+    """
+    d = np.asarray(diameter, dtype=np.float64)
+    if not np.all(np.isfinite(d)) or np.any(d <= 0):
+        raise ValueError(f"diameter must be finite and > 0 m; got {diameter!r}")
+    d_ref = _check_positive(reference_diameter, "reference_diameter", "m")
+    f_ref = _check_positive(reference_fmin, "reference_fmin", "Hz")
+    out = f_ref * d_ref / d
+    return float(out) if out.ndim == 0 else out
+
+
+def _band(fmin, fmax, nyquist):
+    """Validate an integration band and return ``(fmin, fmax)`` in Hz."""
+    if isinstance(fmin, (bool, np.bool_)) or not isinstance(fmin, numbers.Real):
+        raise TypeError(f"fmin must be a real number in Hz; got {fmin!r}")
+    fmin = float(fmin)
+    if not np.isfinite(fmin) or fmin < 0:
+        raise ValueError(f"fmin must be a finite frequency >= 0 Hz; got {fmin!r}")
+    if fmax is None:
+        fmax = nyquist
+    else:
+        fmax = _check_positive(fmax, "fmax", "Hz")
+        if fmax > nyquist * (1 + 1e-12):
+            raise ValueError(f"fmax must not exceed the Nyquist (highest) frequency {nyquist:g} Hz; got {fmax:g} Hz")
+    if fmin >= fmax:
+        raise ValueError(f"fmin must be below fmax ({fmax:g} Hz); got fmin = {fmin:g} Hz")
+    return fmin, fmax
+
+
+def fluctuation_from_psd(frequency, power, mean_force, fmin=REFERENCE_FMIN, fmax=None):
+    r"""Lambda from a known PSD: band power over the squared mean force.
+
+    Parameters
+    ----------
+    frequency : array_like, shape (m,)
+        Uniform frequency grid from 0 or above (Hz), as returned by :func:`psd`.
+    power : array_like, shape (m,)
+        One-sided PSD (N^2/Hz).
+    mean_force : float
+        Time-averaged force <F> (N), non-zero.
+    fmin : float
+        Lower bound (Hz), >= 0; default 1 Hz. The zero frequency is never included.
+    fmax : float, optional
+        Upper bound (Hz), > fmin; default the highest frequency of the grid.
+
+    Returns
+    -------
+    float
+        Lambda (dimensionless): ``sum(P[fmin <= f <= fmax, f > 0]) * df / mean_force**2``.
+
+    References
+    ----------
+    .. [1] Zrelak, Breard & Dufek, *JGR: Earth Surface*, Eq. (Lambda).
+    """
+    f, df = _uniform_step(frequency)
+    p = _check_power(power, f)
+    if isinstance(mean_force, (bool, np.bool_)) or not isinstance(mean_force, numbers.Real):
+        raise TypeError(f"mean_force must be a real number in N; got {mean_force!r}")
+    mean_force = float(mean_force)
+    if not np.isfinite(mean_force) or mean_force == 0.0:
+        raise ValueError(f"mean_force must be finite and non-zero (N); got {mean_force!r}")
+    fmin, fmax = _band(fmin, fmax, float(f[-1]))
+    tol = 1e-9 * df  # bins whose centre sits on a band edge count as inside
+    inside = (f >= fmin - tol) & (f <= fmax + tol) & (f > 0)
+    return float(np.sum(p[inside]) * df / mean_force**2)
+
+
+def fluctuation(force, sample_rate=None, fmin=REFERENCE_FMIN, fmax=None, *, method="periodogram",
+                component="force_y", **psd_options):
+    r"""Non-dimensional force fluctuation Lambda of a force record.
+
+    .. math:: \Lambda = \frac{\int_{f_{min}}^{f_{max}} P(f)\, df}{\langle F \rangle^2},
+
+    the zero frequency always excluded [1]_. With the default periodogram
+    and ``fmin = 0`` this is exactly var(F) / mean(F)^2.
+
+    The seed's variants are one-liners:
+
+    * Lambda_1: ``fluctuation(F, fs, fmin=1.0)``
+    * Lambda_2: ``fluctuation(F, fs, fmin=10.0)``
+    * size-dependent Lambda (1 Hz at 5 mm, 10 Hz at 0.5 mm):
+      ``fluctuation(ds, fmin=fmin_for_diameter(ds.attrs["diameter"]))``
+
+    Parameters
+    ----------
+    force : array_like, xarray.DataArray or xarray.Dataset
+        Force record (N), 1-D in time; its mean must be non-zero (more than
+        1e-12 of its largest magnitude).
+    sample_rate : float, optional
+        Sampling rate (Hz), > 0; from the xarray metadata when None.
+    fmin : float
+        Lower bound of integration (Hz), >= 0 and < fmax; default 1 Hz.
+    fmax : float, optional
+        Upper bound (Hz), <= the Nyquist frequency; default the Nyquist frequency.
+    method : {"periodogram", "welch", "rms"}
+        PSD estimator, see :func:`psd`; default the full-record periodogram.
+    component : str
+        Dataset variable; default ``"force_y"``.
+    **psd_options
+        ``window``, ``segment_duration`` (s), ``overlap``, ``detrend``, passed to :func:`psd`.
+
+    Returns
+    -------
+    float
+        Lambda (dimensionless).
+
+    Raises
+    ------
+    ValueError
+        ``fmin >= fmax``, ``fmax`` above Nyquist, negative ``fmin``, a record
+        with zero mean, or any input error of :func:`psd`.
+
+    References
+    ----------
+    .. [1] Zrelak, Breard & Dufek, *JGR: Earth Surface*, Eq. (Lambda) and
+       Fig. Lambda_I.
+    """
+    x, fs = _resolve(force, sample_rate, component)
+    _band(fmin, fmax, fs / 2)  # validate before the FFT
+    mean = float(np.mean(x))
+    if abs(mean) <= 1e-12 * float(np.max(np.abs(x))):
+        raise ValueError("force has zero mean (to rounding), so Lambda, normalised by mean(force)^2, is undefined")
+    f, p = _psd_rows(x, fs, method, psd_options.pop("window", None), psd_options.pop("segment_duration", None),
+                     psd_options.pop("overlap", 0.5), psd_options.pop("detrend", "constant"))
+    if psd_options:
+        raise TypeError(f"unexpected keyword arguments {sorted(psd_options)}")
+    if fmax is None:
+        fmax = float(f[-1])
+    return fluctuation_from_psd(f, p, mean, fmin, min(float(fmax), float(f[-1])))
+
+
+# --------------------------------------------------------------------------
+# Mean frequency
+# --------------------------------------------------------------------------
+def mean_frequency_from_psd(frequency, power):
+    r"""Amplitude-weighted mean frequency of a known PSD, DC excluded.
+
+    .. math:: \bar f = \frac{\sum_{f_i > 0} A(f_i) f_i}{\sum_{f_i > 0} A(f_i)},
+       \quad A = \sqrt{P}.
+
+    Parameters
+    ----------
+    frequency : array_like, shape (m,)
+        Frequency grid (Hz), >= 0.
+    power : array_like, shape (m,)
+        One-sided PSD (N^2/Hz).
+
+    Returns
+    -------
+    float
+        Mean frequency (Hz).
+
+    Notes
+    -----
+    The amplitude spectrum of the seed's Eq. (FMEAN) is proportional to
+    sqrt(P) at every interior frequency; at the Nyquist frequency (even
+    record length) sqrt(P) gives the bin a weight 1/sqrt(2) of |F~|, an
+    O(1/N) difference.
+
+    References
+    ----------
+    .. [1] Zrelak, Breard & Dufek, *JGR: Earth Surface*, Eq. (FMEAN).
+    .. [2] Vinningland et al. (2007) and Farin et al. (2015), cited there.
+    """
+    f = np.asarray(frequency, dtype=np.float64)
+    p = _check_power(power, f)
+    positive = f > 0
+    amplitude = np.sqrt(p[positive])
+    total = float(np.sum(amplitude))
+    if total == 0.0:
+        raise ValueError("force does not fluctuate (zero power above 0 Hz), so its mean frequency is undefined")
+    return float(np.dot(amplitude, f[positive]) / total)
+
+
+def mean_frequency(force, sample_rate=None, *, method="periodogram", component="force_y", **psd_options):
+    r"""Amplitude-weighted mean frequency of a force record (seed Eq. FMEAN).
+
+    Parameters
+    ----------
+    force : array_like, xarray.DataArray or xarray.Dataset
+        Force record (N), 1-D in time.
+    sample_rate : float, optional
+        Sampling rate (Hz), > 0; from the xarray metadata when None.
+    method : {"periodogram", "welch", "rms"}
+        PSD estimator, see :func:`psd`; default the full-record periodogram,
+        whose square root is the seed's discrete amplitude spectrum.
+    component : str
+        Dataset variable; default ``"force_y"``.
+    **psd_options
+        ``window``, ``segment_duration`` (s), ``overlap``, ``detrend``, passed to :func:`psd`.
+
+    Returns
+    -------
+    float
+        Mean frequency f_mean (Hz), weights |F~(f)| over f > 0.
+
+    Notes
+    -----
+    Because the weights are amplitudes rather than powers, leakage from a
+    tone that does not complete a whole number of cycles decays only as
+    1/|f - f_tone| and biases f_mean; a tapered window
+    (``method="welch"``) reduces that.
+
+    References
+    ----------
+    .. [1] Zrelak, Breard & Dufek, *JGR: Earth Surface*, Eq. (FMEAN).
+    """
+    x, fs = _resolve(force, sample_rate, component)
+    f, p = _psd_rows(x, fs, method, psd_options.pop("window", None), psd_options.pop("segment_duration", None),
+                     psd_options.pop("overlap", 0.5), psd_options.pop("detrend", "constant"))
+    if psd_options:
+        raise TypeError(f"unexpected keyword arguments {sorted(psd_options)}")
+    return mean_frequency_from_psd(f, p)
+
+
+# --------------------------------------------------------------------------
+# Corner frequency
+# --------------------------------------------------------------------------
+def log_bin(frequency, power, bins_per_decade=10):
+    """Average a PSD in logarithmically spaced frequency bins (0 Hz dropped).
+
+    Parameters
+    ----------
+    frequency : array_like, shape (m,)
+        Frequencies (Hz), >= 0, increasing.
+    power : array_like, shape (m,)
+        PSD (N^2/Hz).
+    bins_per_decade : int
+        Number of bins per factor of ten in frequency, >= 1; default 10.
+
+    Returns
+    -------
+    centre : numpy.ndarray, shape (b,)
+        Arithmetic mean of the frequencies in each non-empty bin (Hz).
+    mean_power : numpy.ndarray, shape (b,)
+        Mean of the PSD values in each non-empty bin (N^2/Hz).
+
+    Notes
+    -----
+    Bin edges are ``f1 * 10**((j - 0.5) / bins_per_decade)`` with ``f1`` the
+    lowest positive frequency, so ``f1`` sits mid-bin. Placing the centre at
+    the members' mean frequency makes the bin mean exact for a PSD that is
+    linear in f across the bin.
+    """
+    if isinstance(bins_per_decade, (bool, np.bool_)) or not isinstance(bins_per_decade, numbers.Integral):
+        raise TypeError(f"bins_per_decade must be an integer >= 1; got {bins_per_decade!r}")
+    if bins_per_decade < 1:
+        raise ValueError(f"bins_per_decade must be >= 1; got {bins_per_decade}")
+    f = np.asarray(frequency, dtype=np.float64)
+    p = _check_power(power, f)
+    if f.ndim != 1 or np.any(np.diff(f) <= 0) or not np.all(np.isfinite(f)):
+        raise ValueError("frequency must be a finite, strictly increasing 1-D grid (Hz)")
+    keep = f > 0
+    f, p = f[keep], p[keep]
+    if f.size == 0:
+        raise ValueError("frequency has no positive values (Hz)")
+    index = np.floor(np.log10(f / f[0]) * bins_per_decade + 0.5).astype(np.int64)
+    counts = np.bincount(index)
+    filled = counts > 0
+    centre = np.bincount(index, weights=f)[filled] / counts[filled]
+    mean_power = np.bincount(index, weights=p)[filled] / counts[filled]
+    return centre, mean_power
+
+
+def corner_frequency_from_psd(frequency, power, *, fraction=0.5, bins_per_decade=10, smooth=3,
+                              plateau_band=None):
+    r"""Corner frequency of a known PSD: where it first falls below half its plateau.
+
+    The algorithm, which defines the terms:
+
+    1. *Log-binning*: the PSD is averaged in ``bins_per_decade`` logarithmic
+       bins (:func:`log_bin`), 0 Hz excluded.
+    2. *Smoothing*: a centred running mean over ``smooth`` adjacent bins
+       (edges repeat the end bins).
+    3. *Plateau*: the **mean of the PSD values** (unbinned, unsmoothed)
+       at the positive frequencies inside ``plateau_band``, by default the
+       lowest resolved decade ``[f1, 10 f1]`` with ``f1`` the lowest
+       positive frequency of the grid. Its relative precision is about
+       1/sqrt(number of independent PSD estimates in the band): about
+       1/sqrt(10 K) for a Welch PSD of K segments.
+    4. *Corner*: scanning upward from the lowest bin, the first bin whose
+       smoothed value is below ``fraction * plateau``; f_c is found by
+       linear interpolation in log f - log P between it and the bin before.
+
+    For a Lorentzian :math:`P = P_0 / (1 + (f/f_c)^2)` whose corner lies well
+    above the plateau band (f_c >~ 30 f1), this returns f_c to within the
+    binning and interpolation error (below 1 % at 10 bins per decade).
+
+    Parameters
+    ----------
+    frequency : array_like, shape (m,)
+        Frequency grid (Hz), >= 0, increasing.
+    power : array_like, shape (m,)
+        PSD (N^2/Hz).
+    fraction : float
+        Level relative to the plateau that defines the corner, in (0, 1); default 0.5.
+    bins_per_decade : int
+        Logarithmic bins per decade, >= 1; default 10.
+    smooth : int
+        Width of the running mean in bins (odd, >= 1); default 3; 1 disables it.
+    plateau_band : tuple of float, optional
+        ``(low, high)`` frequencies (Hz) whose PSD values define the plateau;
+        default the lowest resolved decade ``(f1, 10 f1)``.
+
+    Returns
+    -------
+    float
+        Corner frequency f_c (Hz); NaN, with a RuntimeWarning, when the
+        smoothed PSD never falls below ``fraction * plateau`` (e.g. white
+        noise) or is below it already in the lowest bin.
+
+    References
+    ----------
+    .. [1] Zrelak, Breard & Dufek, *JGR: Earth Surface*, Fig. F_TIME(f):
+       "the frequency at which the signal has dropped below 50 % of the mean power".
+    """
+    if isinstance(fraction, (bool, np.bool_)) or not isinstance(fraction, numbers.Real):
+        raise TypeError(f"fraction must be a real number in (0, 1); got {fraction!r}")
+    if not 0.0 < float(fraction) < 1.0:
+        raise ValueError(f"fraction must lie in (0, 1); got {fraction!r}")
+    if isinstance(smooth, (bool, np.bool_)) or not isinstance(smooth, numbers.Integral):
+        raise TypeError(f"smooth must be an odd integer >= 1; got {smooth!r}")
+    if smooth < 1 or smooth % 2 == 0:
+        raise ValueError(f"smooth must be an odd integer >= 1; got {smooth}")
+    centre, level = log_bin(frequency, power, bins_per_decade)
+    if smooth > 1:
+        level = scipy.ndimage.uniform_filter1d(level, size=int(smooth), mode="nearest")
+    f_all = np.asarray(frequency, dtype=np.float64)
+    p_all = np.asarray(power, dtype=np.float64)
+    f_low = float(f_all[f_all > 0][0])
+    if plateau_band is None:
+        band = (f_low, 10.0 * f_low)
+    else:
+        try:
+            band = (float(plateau_band[0]), float(plateau_band[1]))
+        except (TypeError, IndexError, ValueError):
+            raise TypeError(f"plateau_band must be a pair (low, high) in Hz; got {plateau_band!r}") from None
+        if not (np.isfinite(band[0]) and np.isfinite(band[1]) and 0 <= band[0] < band[1]):
+            raise ValueError(f"plateau_band must satisfy 0 <= low < high (Hz); got {plateau_band!r}")
+    tol = 1e-9 * band[1]
+    in_band = (f_all > 0) & (f_all >= band[0] - tol) & (f_all <= band[1] + tol)
+    if not np.any(in_band):
+        raise ValueError(f"plateau_band {band} Hz contains no positive frequency of the spectrum")
+    plateau = float(np.mean(p_all[in_band]))
+    if plateau <= 0:
+        raise ValueError("the PSD is zero on its plateau, so no corner frequency exists")
+    threshold = float(fraction) * plateau
+    below = np.flatnonzero(level < threshold)
+    if below.size == 0:
+        warnings.warn("the PSD never falls below fraction * plateau: corner frequency undefined (NaN)",
+                      RuntimeWarning, stacklevel=2)
+        return float("nan")
+    i = int(below[0])
+    if i == 0:
+        warnings.warn("the PSD is below fraction * plateau already in its lowest bin: corner not resolved (NaN)",
+                      RuntimeWarning, stacklevel=2)
+        return float("nan")
+    x0, x1 = np.log(centre[i - 1]), np.log(centre[i])
+    y0, y1, yt = np.log(level[i - 1]), np.log(level[i]), np.log(threshold)
+    if level[i] == 0:
+        return float(centre[i])
+    return float(np.exp(x0 + (yt - y0) * (x1 - x0) / (y1 - y0)))
+
+
+def corner_frequency(force, sample_rate=None, *, method="welch", segment_duration=None, component="force_y",
+                     fraction=0.5, bins_per_decade=10, smooth=3, plateau_band=None, **psd_options):
+    r"""Corner frequency of a force record: where its PSD falls below half its plateau.
+
+    Computes the PSD with :func:`psd` (Welch by default) and applies
+    :func:`corner_frequency_from_psd`, whose docstring defines the log
+    binning, smoothing, plateau (mean PSD over the lowest resolved decade)
+    and crossing precisely. For an Ornstein-Uhlenbeck force with correlation
+    time tau the result is the Lorentzian corner 1 / (2 pi tau).
+
+    Parameters
+    ----------
+    force : array_like, xarray.DataArray or xarray.Dataset
+        Force record (N), 1-D in time.
+    sample_rate : float, optional
+        Sampling rate (Hz), > 0; from the xarray metadata when None.
+    method : {"welch", "periodogram", "rms"}
+        PSD estimator; default Welch with Hann-windowed segments overlapping
+        by half.
+    segment_duration : float, optional
+        Welch segment length (s); default **1/32 of the record** (63
+        segments), not the 1/8 of :func:`psd`: the plateau then has a
+        relative precision of about 1/sqrt(10 * 63), 4 %, at the price of a
+        lowest frequency f1 = 32 / record duration. f_c must lie well above
+        10 f1 (a factor 3 gives about 3 % bias for a Lorentzian).
+    component : str
+        Dataset variable; default ``"force_y"``.
+    fraction : float
+        Level relative to the plateau, in (0, 1); default 0.5.
+    bins_per_decade : int
+        Logarithmic bins per decade, >= 1; default 10.
+    smooth : int
+        Running-mean width in bins, odd, >= 1; default 3.
+    plateau_band : tuple of float, optional
+        ``(low, high)`` (Hz) defining the plateau; default the lowest resolved decade.
+    **psd_options
+        ``window``, ``segment_duration`` (s), ``overlap``, ``detrend``, passed to :func:`psd`.
+
+    Returns
+    -------
+    float
+        Corner frequency f_c (Hz), or NaN (with a RuntimeWarning) when undefined.
+
+    References
+    ----------
+    .. [1] Zrelak, Breard & Dufek, *JGR: Earth Surface*, Fig. F_TIME(f).
+    .. [2] Uhlenbeck, G. E., & Ornstein, L. S. (1930). On the theory of the
+       Brownian motion. *Physical Review*, 36, 823-841.
+    """
+    x, fs = _resolve(force, sample_rate, component)
+    if segment_duration is None and method != "periodogram":
+        nperseg = x.size // _CORNER_SEGMENTS
+        segment_duration = (nperseg if nperseg >= 8 else x.size) / fs
+    f, p = _psd_rows(x, fs, method, psd_options.pop("window", None), segment_duration,
+                     psd_options.pop("overlap", 0.5), psd_options.pop("detrend", "constant"))
+    if psd_options:
+        raise TypeError(f"unexpected keyword arguments {sorted(psd_options)}")
+    return corner_frequency_from_psd(f, p, fraction=fraction, bins_per_decade=bins_per_decade, smooth=smooth,
+                                     plateau_band=plateau_band)
+
+
+# --------------------------------------------------------------------------
+# Particle time scale
+# --------------------------------------------------------------------------
+def particle_timescale(diameter, kn=None, density=None):
+    r"""Particle deformation time scale tau_p (seed Eq. tau_p).
+
+    .. math:: \tau_p = \frac{d}{\sqrt{k_n / (\rho_s d)}} = \sqrt{\rho_s d^3 / k_n}.
+
+    It equals sqrt(6/pi) sqrt(m/k_n) for a sphere of mass m, so it is of the
+    order of the contact duration. ``f_mean * tau_p`` collapses the two
+    grain sizes of the seed onto one curve of I.
+
+    Parameters
+    ----------
+    diameter : float, array_like or xarray.Dataset
+        Grain diameter d (m), > 0. A run Dataset supplies ``diameter``,
+        ``kn`` and ``density`` from its attrs.
+    kn : float or array_like
+        Normal contact stiffness k_n (N/m), > 0.
+    density : float or array_like
+        Grain density rho_s (kg/m^3), > 0.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        tau_p (s), broadcast over the inputs.
+
+    Examples
+    --------
+    >>> round(particle_timescale(5e-3, 1e6, 2500.0), 9)
+    1.7678e-05
+
+    References
+    ----------
+    .. [1] Zrelak, Breard & Dufek, *JGR: Earth Surface*, Eq. (tau_p).
+    """
+    if isinstance(diameter, xr.Dataset):
+        attrs = diameter.attrs
+        missing = [k for k in ("diameter", "kn", "density") if k not in attrs]
+        if missing:
+            raise ValueError(f"diameter: the Dataset lacks attrs {missing} needed for tau_p")
+        kn = attrs["kn"] if kn is None else kn
+        density = attrs["density"] if density is None else density
+        diameter = attrs["diameter"]
+    if kn is None or density is None:
+        raise TypeError("particle_timescale needs kn (N/m) and density (kg/m^3)")
+    values = {}
+    for name, value, unit in (("diameter", diameter, "m"), ("kn", kn, "N/m"), ("density", density, "kg/m^3")):
+        arr = np.asarray(value)
+        if arr.dtype.kind not in "iuf":
+            raise TypeError(f"{name} must be a real number in {unit}; got {value!r}")
+        arr = arr.astype(np.float64)
+        if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
+            raise ValueError(f"{name} must be finite and > 0 {unit}; got {value!r}")
+        values[name] = arr
+    d = values["diameter"]
+    tau = d / np.sqrt(values["kn"] / (values["density"] * d))
+    return float(tau) if tau.ndim == 0 else tau
+
+
+# --------------------------------------------------------------------------
+# Spectrogram
+# --------------------------------------------------------------------------
+def spectrogram(force, sample_rate=None, *, segment_duration=None, overlap=0.5, window="hann",
+                detrend="constant", component="force_y"):
+    """Spectrogram of a force record: the PSD of successive segments.
+
+    Parameters
+    ----------
+    force : array_like, xarray.DataArray or xarray.Dataset
+        Force record (N), 1-D in time.
+    sample_rate : float, optional
+        Sampling rate (Hz), > 0; from the xarray metadata when None.
+    segment_duration : float, optional
+        Segment length (s); default 1/32 of the record (at least 8 samples).
+    overlap : float
+        Fraction of a segment shared with the next, in [0, 1); default 0.5.
+    window : str, tuple or array_like
+        Data window (dimensionless); default ``"hann"``.
+    detrend : {"constant", "linear"}
+        Removed from each segment before transforming (N).
+    component : str
+        Dataset variable; default ``"force_y"``.
+
+    Returns
+    -------
+    xarray.DataArray, dims ("frequency", "time")
+        One-sided PSD of each segment (N^2/Hz), normalised as :func:`psd`
+        (each column integrates to its segment's variance in expectation).
+        ``time`` is the segment centre (s) from the start of the record (plus
+        the first value of a numeric ``time`` coordinate, where there is one).
+
+    References
+    ----------
+    .. [1] Zrelak, Breard & Dufek, *JGR: Earth Surface*, Fig. SPGRM(c).
+    .. [2] Welch (1967), *IEEE Trans. Audio Electroacoust.* 15(2), 70-73.
+    """
+    x, fs = _resolve(force, sample_rate, component)
+    if detrend not in _DETRENDS:
+        raise ValueError(f"detrend must be one of {_DETRENDS}; got {detrend!r}")
+    n = x.size
+    if segment_duration is None:
+        nperseg = max(min(n, 8), n // 32)
+    else:
+        nperseg = _segment_samples(n, fs, segment_duration)
+    noverlap = _overlap_samples(nperseg, overlap)
+    w = _window_array(window, nperseg)
+    f, t, sxx = scipy.signal.spectrogram(x, fs=fs, window=w, nperseg=nperseg, noverlap=noverlap,
+                                         detrend=detrend, scaling="density", mode="psd")
+    t0 = 0.0
+    if isinstance(force, (xr.Dataset, xr.DataArray)) and "time" in force.coords:
+        first = np.asarray(force["time"].values)[:1]
+        if first.size and first.dtype.kind in "iuf":
+            t0 = float(first[0])
+    name = _component_name(component) if isinstance(force, xr.Dataset) else (getattr(force, "name", None) or "force")
+    return xr.DataArray(
+        sxx,
+        dims=("frequency", "time"),
+        coords={
+            "frequency": ("frequency", f, {"units": "Hz", "long_name": "frequency"}),
+            "time": ("time", t + t0, {"units": "s", "long_name": "time"}),
+        },
+        name=f"psd_{name}",
+        attrs={
+            "units": PSD_UNITS,
+            "long_name": "power spectral density",
+            "sample_rate": fs,
+            "segment_duration": nperseg / fs,
+            "overlap": noverlap / nperseg,
+            "history": "basalseis.spectra.spectrogram: one-sided Welch-normalised segment periodograms",
+        },
+    )
