@@ -48,6 +48,43 @@ def _flag(bad, c, code, particle):
         bad[c, 1] = particle
 
 
+@njit(**SERIAL)
+def _kick_drift_one(i, c, x, v, w, f, tq, invm, invi, gravity, dt, box, periodic, x_build,
+                    half_skin2, bad):
+    """Half kick and drift of free particle ``i``; returns its squared
+    displacement since the list build [m^2] and flags blow-ups in ``bad[c]``."""
+    half = 0.5 * dt
+    for a in range(3):
+        v[i, a] += half * (f[i, a] * invm[i] + gravity[a])
+        w[i, a] += half * tq[i, a] * invi[i]
+        x[i, a] += dt * v[i, a]
+    step2 = dt * dt * (v[i, 0] ** 2 + v[i, 1] ** 2 + v[i, 2] ** 2)
+    if step2 > half_skin2:
+        _flag(bad, c, 4, i)
+    d2 = 0.0
+    for a in range(3):
+        xa = x[i, a]
+        if xa != xa or v[i, a] != v[i, a] or w[i, a] != w[i, a]:
+            _flag(bad, c, 1, i)
+        if periodic[a]:
+            if xa < 0.0:
+                xa += box[a]
+                if xa >= box[a]:
+                    xa = 0.0
+                x[i, a] = xa
+            elif xa >= box[a]:
+                xa -= box[a]
+                x[i, a] = xa
+            d = xa - x_build[i, a]
+            d -= box[a] * np.rint(d / box[a])
+        else:
+            if xa < 0.0 or xa > box[a]:
+                _flag(bad, c, 3, i)
+            d = xa - x_build[i, a]
+        d2 += d * d
+    return d2
+
+
 @njit(**PARALLEL)
 def kick_drift(x, v, w, f, tq, invm, invi, fixed, gravity, dt, box, periodic, x_build,
                half_skin2, bounds, maxdisp, bad):
@@ -56,40 +93,13 @@ def kick_drift(x, v, w, f, tq, invm, invi, fixed, gravity, dt, box, periodic, x_
     ``maxdisp[c]`` receives the largest squared displacement [m^2] since the
     list build in chunk ``c``; ``bad[c]`` the first (code, particle) found.
     """
-    half = 0.5 * dt
     for c in prange(bounds.shape[0] - 1):
         worst = 0.0
         for i in range(bounds[c], bounds[c + 1]):
             if fixed[i]:
                 continue
-            for a in range(3):
-                v[i, a] += half * (f[i, a] * invm[i] + gravity[a])
-                w[i, a] += half * tq[i, a] * invi[i]
-                x[i, a] += dt * v[i, a]
-            step2 = dt * dt * (v[i, 0] ** 2 + v[i, 1] ** 2 + v[i, 2] ** 2)
-            if step2 > half_skin2:
-                _flag(bad, c, 4, i)
-            d2 = 0.0
-            for a in range(3):
-                xa = x[i, a]
-                if xa != xa or v[i, a] != v[i, a] or w[i, a] != w[i, a]:
-                    _flag(bad, c, 1, i)
-                if periodic[a]:
-                    if xa < 0.0:
-                        xa += box[a]
-                        if xa >= box[a]:
-                            xa = 0.0
-                        x[i, a] = xa
-                    elif xa >= box[a]:
-                        xa -= box[a]
-                        x[i, a] = xa
-                    d = xa - x_build[i, a]
-                    d -= box[a] * np.rint(d / box[a])
-                else:
-                    if xa < 0.0 or xa > box[a]:
-                        _flag(bad, c, 3, i)
-                    d = xa - x_build[i, a]
-                d2 += d * d
+            d2 = _kick_drift_one(i, c, x, v, w, f, tq, invm, invi, gravity, dt, box,
+                                 periodic, x_build, half_skin2, bad)
             if d2 > worst:
                 worst = d2
         maxdisp[c] = worst
@@ -210,11 +220,15 @@ def pair_forces(x, v, w, f, tq, radius, invm, invi, gravity, start, nbr, hist, r
 @njit(**PARALLEL)
 def reduce_kick(x, v, w, f, tq, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt, bounds,
                 wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
-                kn, c_e, kt, etat_ratio, mu, hdt, frictional, kick, bad):
+                kn, c_e, kt, etat_ratio, mu, hdt, frictional, kick, bad,
+                drift, box, periodic, x_build, half_skin2, maxdisp):
     """Sum the chunk buffers (zeroing them), add wall contacts, half kick.
 
     ``hdt`` is the tangential-history increment time [s]; ``kick`` False
-    skips the velocity update (initial force evaluation).
+    skips the velocity update (initial force evaluation).  With ``drift``
+    the next step's half kick and drift follow in the same pass (one sweep
+    over the particles per step instead of two; same arithmetic as calling
+    :func:`kick_drift` afterwards), and ``maxdisp`` is filled as there.
     """
     nchunk = fbuf.shape[0]
     nwall = wall_axis.shape[0]
@@ -224,6 +238,7 @@ def reduce_kick(x, v, w, f, tq, fbuf, tbuf, invm, invi, radius, fixed, gravity, 
             wall_fbuf[c, q, 0] = 0.0
             wall_fbuf[c, q, 1] = 0.0
             wall_fbuf[c, q, 2] = 0.0
+        worst = 0.0
         for i in range(bounds[c], bounds[c + 1]):
             fx = 0.0
             fy = 0.0
@@ -315,6 +330,13 @@ def reduce_kick(x, v, w, f, tq, fbuf, tbuf, invm, invi, radius, fixed, gravity, 
                 for a in range(3):
                     v[i, a] += half * (f[i, a] * invm[i] + gravity[a])
                     w[i, a] += half * tq[i, a] * invi[i]
+                if drift:
+                    d2 = _kick_drift_one(i, c, x, v, w, f, tq, invm, invi, gravity, dt, box,
+                                         periodic, x_build, half_skin2, bad)
+                    if d2 > worst:
+                        worst = d2
+        if drift:
+            maxdisp[c] = worst
 
 
 @njit(**SERIAL)
@@ -363,9 +385,12 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
     bad = np.zeros((nchunk, 2), np.int64)
     half_skin2 = 0.25 * skin * skin
     status[0] = 0
+    if nsteps == 0:
+        return start, nbr, hist, rows, 0
+    kick_drift(x, v, w, f, tq, invm, invi, fixed, gravity, dt, box, periodic, x_build,
+               half_skin2, bounds, maxdisp, bad)
     for s in range(nsteps):
-        kick_drift(x, v, w, f, tq, invm, invi, fixed, gravity, dt, box, periodic, x_build,
-                   half_skin2, bounds, maxdisp, bad)
+        # here: positions at t + dt, half-step velocities, forces of time t
         code, particle = _first_bad(bad)
         if code != 0:
             status[0] = code
@@ -377,18 +402,28 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
                                      nbr, hist, frictional)
             rows = _row_chunks(start, nchunk)
             x_build[:] = x
+            maxdisp[:] = 0.0
             status[3] += 1
-        pair_forces(x, v, w, f, tq, radius, invm, invi, gravity, start, nbr, hist, rows, fbuf, tbuf, box,
-                    periodic, kn, c_e, kt, etat_ratio, mu, dt, frictional, bad)
-        reduce_kick(x, v, w, f, tq, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt,
-                    bounds, wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
-                    kn, c_e, kt, etat_ratio, mu, dt, frictional, True, bad)
+        pair_forces(x, v, w, f, tq, radius, invm, invi, gravity, start, nbr, hist, rows, fbuf,
+                    tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, frictional, bad)
         code, particle = _first_bad(bad)
         if code != 0:
             status[0] = code
             status[1] = step0 + s
             status[2] = particle
-            return start, nbr, hist, rows, s + 1
+            return start, nbr, hist, rows, s
+        more = s + 1 < nsteps
+        reduce_kick(x, v, w, f, tq, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt,
+                    bounds, wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
+                    kn, c_e, kt, etat_ratio, mu, dt, frictional, True, bad,
+                    more, box, periodic, x_build, half_skin2, maxdisp)
+        if not more:
+            code, particle = _first_bad(bad)
+            if code != 0:
+                status[0] = code
+                status[1] = step0 + s
+                status[2] = particle
+                return start, nbr, hist, rows, s + 1
     return start, nbr, hist, rows, nsteps
 
 
@@ -404,7 +439,8 @@ def evaluate_forces(x, v, w, f, tq, invm, invi, radius, fixed, gravity, box, per
                 kn, c_e, kt, etat_ratio, mu, 0.0, frictional, bad)
     reduce_kick(x, v, w, f, tq, fbuf, tbuf, invm, invi, radius, fixed, gravity, 0.0, bounds,
                 wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
-                kn, c_e, kt, etat_ratio, mu, 0.0, frictional, False, bad)
+                kn, c_e, kt, etat_ratio, mu, 0.0, frictional, False, bad,
+                False, box, periodic, x, 0.0, np.zeros(nchunk))
     code, particle = _first_bad(bad)
     status[0] = code
     status[2] = particle
