@@ -29,6 +29,8 @@ import numpy as np
 from .._numba import PARALLEL, SERIAL, njit, prange
 from .contact import contact, end_correction
 from .neighbours import build
+from .plates import (move_rigid, rigid_contact_force, rigid_half_kick, tile_forces,
+                     wall_kinematics)
 
 #: Status codes returned by :func:`advance` in ``status[0]``.
 STATUS = {
@@ -365,10 +367,17 @@ def _first_bad(bad):
 
 
 @njit(**SERIAL)
+def _report(status, code, step, particle):
+    status[0] = code
+    status[1] = step
+    status[2] = particle
+
+
+@njit(**SERIAL)
 def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, dt,
             box, periodic, ncell, skin, x_build, start, nbr, hist, rows, fbuf, tbuf,
             bounds, kn, c_e, kt, etat_ratio, mu, frictional,
-            wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf, status):
+            wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf, plates, record, status):
     """Advance the system by ``nsteps`` velocity-Verlet steps.
 
     Arrays are updated in place; the (possibly rebuilt) neighbour list is
@@ -376,53 +385,93 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
     rebuilds]``: code 0 when all steps ran, else a :data:`STATUS` code with
     the absolute step index and the particle.
 
+    ``plates = (plate_idx, plate_tile, on_plate, tile_now, tile_acc,
+    rigid_idx, rigid)`` describes the force plate and the rigid top plate
+    (see :mod:`basalseis.dem.plates`; empty index arrays switch them off).
+    ``record = (n_per_sample, inst, mean, wall, top, mark, count)``: every
+    ``n_per_sample`` steps (0: never) sample ``count[0]`` is written: the
+    instantaneous tile forces ``inst[k]`` (ntiles, 3) [N], their mean over
+    the sample interval ``mean[k]``, the velocity moments of the grains
+    touching the force plate ``wall[k]`` (7,) and the top-plate state
+    ``top[k] = [height, v_y, contact f_x, contact f_y]``.  Steps that end
+    on a sample instant are not fused with the next kick, so sampled
+    velocities are those of the sample time.
+
     Returns
     -------
     start, nbr, hist, rows, steps_done
     """
+    plate_idx, plate_tile, on_plate, tile_now, tile_acc, rigid_idx, rigid = plates
+    n_per_sample, rec_inst, rec_mean, rec_wall, rec_top, mark, count = record
+    has_plate = plate_idx.shape[0] > 0
+    has_rigid = rigid_idx.shape[0] > 0
     nchunk = bounds.shape[0] - 1
     maxdisp = np.zeros(nchunk)
     bad = np.zeros((nchunk, 2), np.int64)
     half_skin2 = 0.25 * skin * skin
     status[0] = 0
-    if nsteps == 0:
-        return start, nbr, hist, rows, 0
-    kick_drift(x, v, w, f, tq, invm, invi, fixed, gravity, dt, box, periodic, x_build,
-               half_skin2, bounds, maxdisp, bad)
+    fused = False
     for s in range(nsteps):
+        if not fused:
+            kick_drift(x, v, w, f, tq, invm, invi, fixed, gravity, dt, box, periodic, x_build,
+                       half_skin2, bounds, maxdisp, bad)
+            if has_rigid:
+                rigid_half_kick(rigid, dt)
+                move_rigid(x, v, rigid_idx, rigid, dt, box, periodic)
         # here: positions at t + dt, half-step velocities, forces of time t
         code, particle = _first_bad(bad)
         if code != 0:
-            status[0] = code
-            status[1] = step0 + s
-            status[2] = particle
+            _report(status, code, step0 + s, particle)
             return start, nbr, hist, rows, s
-        if maxdisp.max() > half_skin2:
+        worst = maxdisp.max()
+        if has_rigid:
+            worst = max(worst, rigid[6] ** 2 + rigid[7] ** 2 + rigid[8] ** 2)
+        if worst > half_skin2:
             start, nbr, hist = build(x, radius, fixed, box, periodic, ncell, skin, start,
                                      nbr, hist, frictional)
             rows = _row_chunks(start, nchunk)
             x_build[:] = x
             maxdisp[:] = 0.0
+            rigid[6:9] = 0.0
             status[3] += 1
         pair_forces(x, v, w, f, tq, radius, invm, invi, gravity, start, nbr, hist, rows, fbuf,
                     tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, frictional, bad)
         code, particle = _first_bad(bad)
         if code != 0:
-            status[0] = code
-            status[1] = step0 + s
-            status[2] = particle
+            _report(status, code, step0 + s, particle)
             return start, nbr, hist, rows, s
-        more = s + 1 < nsteps
+        sample = n_per_sample > 0 and (s + 1) % n_per_sample == 0
+        fused = s + 1 < nsteps and not sample
         reduce_kick(x, v, w, f, tq, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt,
                     bounds, wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
                     kn, c_e, kt, etat_ratio, mu, dt, frictional, True, bad,
-                    more, box, periodic, x_build, half_skin2, maxdisp)
-        if not more:
+                    fused, box, periodic, x_build, half_skin2, maxdisp)
+        if has_rigid:
+            rigid_contact_force(f, rigid_idx, rigid)
+            rigid_half_kick(rigid, dt)
+        if has_plate:
+            tile_now[:] = 0.0
+            tile_forces(f, plate_idx, plate_tile, tile_now)
+            tile_acc += tile_now
+        if sample:
+            k = count[0]
+            rec_inst[k] = tile_now
+            rec_mean[k] = tile_acc / n_per_sample
+            tile_acc[:] = 0.0
+            wall_kinematics(x, v, radius, invm, on_plate, start, nbr, box, periodic, mark,
+                            k + 1, rec_wall[k])
+            rec_top[k, 0] = rigid[9]
+            rec_top[k, 1] = rigid[1]
+            rec_top[k, 2] = rigid[10]
+            rec_top[k, 3] = rigid[11]
+            count[0] = k + 1
+        if fused and has_rigid:
+            rigid_half_kick(rigid, dt)
+            move_rigid(x, v, rigid_idx, rigid, dt, box, periodic)
+        if not fused:
             code, particle = _first_bad(bad)
             if code != 0:
-                status[0] = code
-                status[1] = step0 + s
-                status[2] = particle
+                _report(status, code, step0 + s, particle)
                 return start, nbr, hist, rows, s + 1
     return start, nbr, hist, rows, nsteps
 

@@ -131,6 +131,15 @@ class System:
         self._wall_hist = np.zeros((0, 3))
         self._dirty = True
         self._dt = None
+        self._dt_override = None
+        self._plate_idx = np.zeros(0, np.int64)
+        self._plate_tile = np.zeros(0, np.int64)
+        self.plate_tiles = (1, 1)
+        self._tile_now = np.zeros((1, 3))
+        self._tile_acc = np.zeros((1, 3))
+        self._rigid_idx = np.zeros(0, np.int64)
+        self._rigid = np.zeros(12)
+        self._rigid[3] = 1.0
 
     # --- set-up ---------------------------------------------------------------
     @property
@@ -376,6 +385,8 @@ class System:
     @property
     def dt(self):
         """Time step [s]: ``t_col / dt_factor`` for the smallest free particle."""
+        if self._dt_override is not None:
+            return self._dt_override
         if self._dt is None:
             dt = self.material.timestep(self.dt_factor)
             free = ~self._fixed
@@ -385,6 +396,134 @@ class System:
                     dt *= (rmin / self.material.radius) ** 1.5
             self._dt = dt
         return self._dt
+
+    def set_timestep(self, dt):
+        """Fix the time step [s] instead of ``t_col / dt_factor`` (``None`` resets).
+
+        Used by :func:`basalseis.simulate` to fit a whole number of steps into
+        each sample interval.  ``dt`` may not exceed the stable step
+        ``t_col / Material.min_dt_factor()`` of the smallest free particle.
+        """
+        if dt is None:
+            self._dt_override = None
+            return
+        saved, self._dt_override = self._dt_override, None
+        stable = self.dt * self.dt_factor / self.material.min_dt_factor()
+        self._dt_override = saved
+        if not (isinstance(dt, (int, float)) and math.isfinite(dt) and 0 < dt <= stable):
+            raise ValueError(f"dt must be in (0, {stable:.4g}] s (the stability bound), got {dt!r}")
+        self._dt_override = float(dt)
+
+    def set_force_plate(self, indices, tiles=(4, 4)):
+        """Declare fixed particles as the force plate, recorded per tile.
+
+        Parameters
+        ----------
+        indices : array of int
+            Fixed particles forming the plate.
+        tiles : (int, int)
+            Tiles along x and z: the plate is split into equal rectangles of the
+            box's x-z cross-section, and each particle counts in the tile of its
+            centre.
+        """
+        idx = np.asarray(indices, dtype=np.int64)
+        if idx.ndim != 1 or idx.size == 0 or idx.min() < 0 or idx.max() >= self.n_particles:
+            raise ValueError("indices must be a non-empty list of particle indices")
+        if not np.all(self._fixed[idx]):
+            raise ValueError("indices: force-plate particles must be fixed")
+        ntx, ntz = (int(t) for t in tiles)
+        if ntx < 1 or ntz < 1:
+            raise ValueError(f"tiles must be two integers >= 1, got {tiles!r}")
+        tx = np.clip((self._x[idx, 0] / self.box[0] * ntx).astype(np.int64), 0, ntx - 1)
+        tz = np.clip((self._x[idx, 2] / self.box[2] * ntz).astype(np.int64), 0, ntz - 1)
+        self._plate_idx = idx
+        self._plate_tile = tx * ntz + tz
+        self.plate_tiles = (ntx, ntz)
+        self._tile_now = np.zeros((ntx * ntz, 3))
+        self._tile_acc = np.zeros((ntx * ntz, 3))
+        self._dirty = True
+
+    def set_top_plate(self, indices, velocity_x, pressure, mass, damping=0.0):
+        """Make fixed particles a rigid top plate: sheared in x, pressed in y.
+
+        The plate moves as one body: ``v_x = velocity_x`` (prescribed), ``v_z = 0``,
+        and ``M dv_y/dt = F_c,y - pressure * Lx * Lz - damping * v_y`` with
+        ``F_c`` the contact force of the grains on it; gravity does not act on
+        it, so ``pressure`` is the whole confining stress.
+
+        Parameters
+        ----------
+        indices : array of int
+            Fixed particles forming the plate.
+        velocity_x : float
+            Plate velocity along x [m s^-1].
+        pressure : float
+            Confining pressure [Pa], >= 0.
+        mass : float
+            Plate mass M [kg], > 0.
+        damping : float
+            Damper on the plate's y motion [N s m^-1], >= 0.
+        """
+        idx = np.asarray(indices, dtype=np.int64)
+        if idx.ndim != 1 or idx.size == 0 or idx.min() < 0 or idx.max() >= self.n_particles:
+            raise ValueError("indices must be a non-empty list of particle indices")
+        if not np.all(self._fixed[idx]):
+            raise ValueError("indices: top-plate particles must be fixed")
+        for name, value in (("velocity_x", velocity_x), ("pressure", pressure),
+                            ("mass", mass), ("damping", damping)):
+            if not (isinstance(value, (int, float)) and math.isfinite(value)):
+                raise ValueError(f"{name} must be a finite number, got {value!r}")
+        if pressure < 0 or mass <= 0 or damping < 0:
+            raise ValueError("pressure must be >= 0 Pa, mass > 0 kg and damping >= 0 N s/m")
+        self._rigid_idx = idx
+        rigid = np.zeros(12)
+        rigid[0] = velocity_x
+        rigid[3] = mass
+        rigid[4] = -pressure * self.box[0] * self.box[2]
+        rigid[5] = damping
+        self._rigid = rigid
+        self._v[idx] = (velocity_x, 0.0, 0.0)
+        self._dirty = True
+
+    @property
+    def top_plate(self):
+        """Top-plate state: dict of velocity (3,) [m/s], height change [m], contact force (2,) [N]."""
+        r = self._rigid
+        return {"velocity": r[0:3].copy(), "height": float(r[9]),
+                "contact_force": r[10:12].copy()}
+
+    @property
+    def plate_force(self):
+        """Contact force on the force-plate particles, summed (3,) [N] (on the plate)."""
+        self._ensure_forces()
+        return self._f[self._plate_idx].sum(axis=0)
+
+    def record(self, n_samples, steps_per_sample):
+        """Run ``n_samples * steps_per_sample`` steps, sampling the force plate.
+
+        Returns
+        -------
+        dict
+            ``inst`` and ``mean`` (n_samples, ntiles, 3): tile forces on the
+            plate at each sample instant and averaged over each interval [N];
+            ``wall`` (n_samples, 7): count and velocity moments of grains
+            touching the plate (see :func:`basalseis.dem.plates.wall_kinematics`);
+            ``top`` (n_samples, 4): top-plate height change [m], v_y [m/s],
+            contact force x, y [N].
+        """
+        if len(self._plate_idx) == 0:
+            raise ValueError("no force plate: call set_force_plate first")
+        n_samples, steps_per_sample = int(n_samples), int(steps_per_sample)
+        if n_samples < 0 or steps_per_sample < 1:
+            raise ValueError("n_samples must be >= 0 and steps_per_sample >= 1")
+        ntiles = self._tile_now.shape[0]
+        rec = (np.int64(steps_per_sample), np.zeros((n_samples, ntiles, 3)),
+               np.zeros((n_samples, ntiles, 3)), np.zeros((n_samples, 7)),
+               np.zeros((n_samples, 4)), np.zeros(self.n_particles, np.int64),
+               np.zeros(1, np.int64))
+        self._tile_acc[:] = 0.0
+        self._advance(n_samples * steps_per_sample, rec)
+        return {"inst": rec[1], "mean": rec[2], "wall": rec[3], "top": rec[4]}
 
     def kinetic_energy(self):
         """Translational plus rotational kinetic energy of free particles [J]."""
@@ -454,6 +593,10 @@ class System:
             self._wall_axis, self._wall_pos, self._wall_sign, self._wall_hist, self._wall_fbuf,
             status)
         self._wall_force = self._wall_fbuf.sum(axis=0)
+        if len(self._rigid_idx):
+            self._rigid[10:12] = self._f[self._rigid_idx, :2].sum(axis=0)
+        self._on_plate = np.zeros(n, np.bool_)
+        self._on_plate[self._plate_idx] = True
         self._dirty = False
         self._raise_for(status, self.step)
 
@@ -500,9 +643,17 @@ class System:
             steps = int(round(duration / self.dt))
         if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 0:
             raise ValueError(f"steps must be an integer >= 0, got {steps!r}")
+        self._advance(int(steps), None)
+
+    def _advance(self, steps, record):
         self._prepare()
         if steps == 0:
             return
+        if record is None:
+            record = (np.int64(0), np.zeros((0, 1, 3)), np.zeros((0, 1, 3)), np.zeros((0, 7)),
+                      np.zeros((0, 4)), np.zeros(1, np.int64), np.zeros(1, np.int64))
+        plates = (self._plate_idx, self._plate_tile, self._on_plate, self._tile_now,
+                  self._tile_acc, self._rigid_idx, self._rigid)
         mat = self.material
         status = np.zeros(4, np.int64)
         dt = self.dt
@@ -512,7 +663,8 @@ class System:
             self._ncell, self.skin, self._x_build, self._start, self._nbr, self._hist,
             self._rows, self._fbuf, self._tbuf, self._bounds, mat.kn, mat.damping_factor,
             mat.kt, mat.etat_ratio, mat.friction, mat.frictional, self._wall_axis,
-            self._wall_pos, self._wall_sign, self._wall_hist, self._wall_fbuf, status)
+            self._wall_pos, self._wall_sign, self._wall_hist, self._wall_fbuf, plates, record,
+            status)
         self.step += int(done)
         self.time += int(done) * dt
         self.rebuilds += int(status[3])
