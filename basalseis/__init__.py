@@ -16,6 +16,8 @@ _LAZY = {
     "spectra": ("basalseis.spectra", None),
     "upscale": ("basalseis.upscale", None),
     "plot": ("basalseis.plot", None),
+    "scenes": ("basalseis.scenes", None),
+    "simulate": ("basalseis.simulate", "simulate"),
 }
 
 __all__ = ["SimulationError", "__version__", *_LAZY]

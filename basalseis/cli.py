@@ -50,6 +50,50 @@ def _demo(args):
     return 0
 
 
+def _run(args):
+    """Run a scene file through basalseis.simulate and print a short summary."""
+    import inspect
+    import os
+    import warnings
+    from pathlib import Path
+
+    from .scenefile import check_run, read_run
+    from .simulate import simulate
+
+    try:
+        scene, run = read_run(args.scene)
+        flags = {"duration": args.duration, "sample_rate": args.sample_rate,
+                 "sampling": args.sampling}
+        run.update({k: v for k, v in flags.items() if v is not None})
+        if args.out is not None:
+            run["out"] = args.out
+        run.setdefault("out", Path(args.scene).with_suffix(".nc").name)
+        defaults = inspect.signature(simulate).parameters
+        for key in ("duration", "sample_rate", "sampling"):
+            run.setdefault(key, defaults[key].default)
+        check_run(run, source="command line")
+    except (OSError, ValueError) as exc:
+        args.parser.exit(2, f"basalseis run: error: {exc}\n")
+
+    out = os.fspath(run["out"])
+    duration, sample_rate = run["duration"], run["sample_rate"]
+    print(f"basalseis run: {scene.kind} from {args.scene}, d = {scene.diameter:g} m, "
+          f"{scene.size[0]} d x {scene.size[1]} d x {scene.height:g} d, {scene.n_grains} grains")
+    print(f"  recording {duration:g} s at {sample_rate:g} Hz "
+          f"({run['sampling']}) to {out}"
+          f"{' (resuming)' if args.resume else ''}")
+    with warnings.catch_warnings():
+        warnings.simplefilter("default")  # show each warning (small domain, steady state) once
+        ds = simulate(scene, duration=duration, sample_rate=sample_rate, out=out,
+                      progress=not args.no_progress, resume=args.resume,
+                      sampling=run["sampling"])
+    steady = "steady" if ds.attrs.get("steady", 1) else "NOT steady (see the warning)"
+    print(f"  {ds.sizes['time']} samples; mean force_y = {float(ds['force_y'].mean()):.6g} N; "
+          f"mu_w = {ds.attrs.get('mu_w', float('nan')):.4g}; {steady}")
+    print(f"  written to {os.path.abspath(out)}")
+    return 0
+
+
 def main(argv=None):
     """Entry point of the ``basalseis`` console script."""
     parser = argparse.ArgumentParser(
@@ -62,6 +106,24 @@ def main(argv=None):
     demo = sub.add_parser("demo", help="run the default scene and print its figures")
     demo.add_argument("--quick", action="store_true", help="a smaller, faster version (CI)")
     demo.set_defaults(func=_demo)
+    run = sub.add_parser(
+        "run", help="run a scene file (TOML) and record its force plate to netCDF",
+        description="Run a scene file (see basalseis.scenefile and scenes/*.toml): bring it to a "
+                    "steady state, record the force plate and write it to netCDF.  Flags "
+                    "override the file's [run] table; without either, 1 s at 100 kHz.")
+    run.add_argument("scene", help="scene file (TOML)")
+    run.add_argument("--duration", type=float, metavar="S", help="length of the record [s]")
+    run.add_argument("--sample-rate", type=float, metavar="HZ",
+                     help="sampling rate of the force plate [Hz]")
+    run.add_argument("--sampling", choices=("instantaneous", "mean"),
+                     help="force at each sample instant (default) or its interval mean")
+    run.add_argument("-o", "--out", metavar="FILE.nc",
+                     help="netCDF output (default: the scene file's name with .nc, in the "
+                          "current folder)")
+    run.add_argument("--resume", action="store_true",
+                     help="continue a killed run from the checkpoint beside the output")
+    run.add_argument("--no-progress", action="store_true", help="no progress bars")
+    run.set_defaults(func=_run, parser=run)
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
