@@ -22,7 +22,7 @@ import numba  # noqa: E402
 FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
 #: Options for small scalar kernels (LLVM inlines them into their callers).
-KERNEL = dict(cache=True, fastmath=FASTMATH)
+KERNEL = dict(cache=True, fastmath=FASTMATH, inline="always")
 #: Options for serial array kernels.
 SERIAL = dict(cache=True, fastmath=FASTMATH)
 #: Options for kernels with ``prange`` loops.

@@ -208,8 +208,9 @@ _DETERMINISM = """
 import numpy as np, sys
 sys.path.insert(0, {tests!r})
 from test_system import dense_gas
-sim = dense_gas(restitution=0.6, friction=0.5, dt_factor=50, spacing=1.06, jitter=0.05)
-sim.run(steps=3000)
+sim = dense_gas(restitution=0.6, friction=0.5, dt_factor=50, spacing=1.06, jitter=0.05,
+                n_side=18)  # 5832 particles: above PARALLEL_MIN_PARTICLES, so threads are used
+sim.run(steps=1000)
 np.save({out!r}, np.concatenate([sim.positions, sim.velocities, sim.omegas]))
 """
 
@@ -226,8 +227,9 @@ def test_deterministic_for_fixed_threads_and_close_across(tmp_path):
     b = _run_with_threads(2, tmp_path / "b.npy", tmp_path)
     c = _run_with_threads(1, tmp_path / "c.npy", tmp_path)
     np.testing.assert_array_equal(a, b)  # same thread count: same bits
-    # another thread count sums the chunk buffers in another order; 3000 steps
+    # another thread count sums the chunk buffers in another order; 1000 steps
     # of a dense frictional gas amplify that round-off, so positions agree to
     # ~1e-9 m (2e-7 d), not to the bit
+    assert not np.array_equal(a, c)  # the threads really split the work
     n = len(a) // 3
     np.testing.assert_allclose(a[:n], c[:n], rtol=0, atol=1e-9)

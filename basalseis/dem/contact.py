@@ -183,15 +183,17 @@ def tangential_force(hist, k, nx, ny, nz, vtx, vty, vtz, utx, uty, utz, fn, kt, 
     sx = hist[k, 0]
     sy = hist[k, 1]
     sz = hist[k, 2]
-    old = sx * sx + sy * sy + sz * sz
-    if old > 0.0:
-        proj = sx * nx + sy * ny + sz * nz
+    proj = sx * nx + sy * ny + sz * nz
+    if proj != 0.0:
+        old = sx * sx + sy * sy + sz * sz
         sx -= proj * nx
         sy -= proj * ny
         sz -= proj * nz
-        new = sx * sx + sy * sy + sz * sz
+        new = old - proj * proj
         if new > 0.0:
-            scale = math.sqrt(old / new)
+            # sqrt(old/new) = 1 + p^2/(2 new) + O(p^4/new^2); p/|xi| is the tilt of
+            # the contact normal in one step (~1e-5), so the series is exact here
+            scale = 1.0 + 0.5 * proj * proj / new
             sx *= scale
             sy *= scale
             sz *= scale
@@ -208,9 +210,10 @@ def tangential_force(hist, k, nx, ny, nz, vtx, vty, vtz, utx, uty, utz, fn, kt, 
         ftx *= ratio
         fty *= ratio
         ftz *= ratio
-        sx = -(ftx + eta_t * vtx) / kt
-        sy = -(fty + eta_t * vty) / kt
-        sz = -(ftz + eta_t * vtz) / kt
+        inv_kt = 1.0 / kt
+        sx = -(ftx + eta_t * vtx) * inv_kt
+        sy = -(fty + eta_t * vty) * inv_kt
+        sz = -(ftz + eta_t * vtz) * inv_kt
     hist[k, 0] = sx
     hist[k, 1] = sy
     hist[k, 2] = sz

@@ -1,0 +1,346 @@
+"""The seed's two flow configurations: a plane-shear cell and an inclined chute.
+
+A scene is a small, validated record of parameters (``ShearCell``,
+``InclinedChute``); :func:`basalseis.simulate` builds its DEM system, brings it
+to a steady state and records the force plate.  Sizes are given in particle
+diameters, everything else in SI units.  Seed: Simulation Setup, Fig. SETUP,
+Table 1.
+
+Geometry (x streamwise, y up, z spanwise; periodic in x and z):
+
+* the **force plate** is a rough static layer of frozen grains of the flow's
+  size on a square lattice with random heights (relief ``plate_relief`` d);
+* a shear cell has a rigid **top plate** of the same kind, mirrored, with
+  ``detached_fraction`` of its sites carrying one more grain one diameter
+  below (the seed's "particles detached downwards", which stop the flow from
+  crystallising against a smooth lid).  It moves at ``wall_velocity`` in x and
+  follows the confining ``pressure`` in y (see ``ShearCell.plate_mass``);
+* a chute has a free surface; gravity is tilted by ``angle`` about z.
+"""
+import math
+import warnings
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from .dem.material import Material
+
+#: The seed's domain size (diameters): 40 d x 40 d in x and z.
+SEED_SIZE = (40, 40)
+#: Smallest size accepted (diameters), with a warning below the seed's.
+MIN_SIZE = 8
+MIN_CELL_HEIGHT = 10
+MIN_CHUTE_HEIGHT = 20
+
+
+class SmallDomainWarning(UserWarning):
+    """The domain is smaller than the seed's 40 d x 40 d x 20 d."""
+
+
+def _number(name, value, lo=None, hi=None, lo_open=False, hi_open=False, unit=""):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise TypeError(f"{name} must be a number{' in ' + unit if unit else ''}, "
+                        f"got {type(value).__name__}")
+    value = float(value)
+    ok = math.isfinite(value)
+    if lo is not None:
+        ok &= value > lo if lo_open else value >= lo
+    if hi is not None:
+        ok &= value < hi if hi_open else value <= hi
+    if not ok:
+        lo_s = "" if lo is None else f"{'>' if lo_open else '>='} {lo:g}"
+        hi_s = "" if hi is None else f"{'<' if hi_open else '<='} {hi:g}"
+        rng = " and ".join(x for x in (lo_s, hi_s) if x)
+        raise ValueError(f"{name} must be finite{' and ' + rng if rng else ''}"
+                         f"{' ' + unit if unit else ''}, got {value!r}")
+    return value
+
+
+def _size(value, height, min_height, kind):
+    if len(value) != 2:
+        raise ValueError(f"size must be (x, z) in diameters, got {value!r}")
+    size = tuple(int(round(_number("size", v, lo=MIN_SIZE, unit="diameters"))) for v in value)
+    if height < min_height:
+        raise ValueError(f"height must be >= {min_height} diameters for a {kind}, got {height!r}")
+    if min(size) < SEED_SIZE[0] or height < 20:
+        warnings.warn(f"{kind} of {size[0]} d x {size[1]} d x {height:g} d is smaller than the "
+                      f"seed's 40 d x 40 d x 20 d: force networks may span the domain; use it "
+                      f"for tests and quick looks", SmallDomainWarning, stacklevel=3)
+    return size
+
+
+@dataclass(frozen=True)
+class Scene:
+    """Parameters shared by both configurations."""
+
+    diameter: float = 0.005
+    size: tuple = SEED_SIZE
+    height: float = 20.0
+    material: Material = None
+    seed: int = 0
+    plate_relief: float = 0.5
+    tiles: tuple = (4, 4)
+    dt_factor: float = 50.0
+
+    def _check_common(self, kind, min_height):
+        object.__setattr__(self, "diameter", _number("diameter", self.diameter, lo=0,
+                                                     lo_open=True, unit="m"))
+        _number("height", self.height, unit="diameters")
+        object.__setattr__(self, "height", float(self.height))
+        object.__setattr__(self, "size", _size(tuple(self.size), self.height, min_height, kind))
+        mat = self.material
+        if mat is None:
+            mat = Material(self.diameter, 1050.0)
+        elif not isinstance(mat, Material):
+            raise TypeError(f"material must be a basalseis.Material, got {type(mat).__name__}")
+        elif not math.isclose(mat.diameter, self.diameter, rel_tol=1e-12):
+            raise ValueError(f"material.diameter ({mat.diameter} m) must equal diameter "
+                             f"({self.diameter} m)")
+        object.__setattr__(self, "material", mat)
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
+            raise TypeError(f"seed must be an integer, got {self.seed!r}")
+        _number("plate_relief", self.plate_relief, lo=0, hi=1, unit="diameters")
+        if len(self.tiles) != 2 or any(int(t) != t or t < 1 for t in self.tiles):
+            raise ValueError(f"tiles must be two integers >= 1, got {self.tiles!r}")
+        object.__setattr__(self, "tiles", tuple(int(t) for t in self.tiles))
+        mat.timestep(self.dt_factor)
+
+    @property
+    def plate_area(self):
+        """Area of the force plate, Lx * Lz [m^2]."""
+        return self.size[0] * self.size[1] * self.diameter**2
+
+    @property
+    def n_grains(self):
+        """Number of flowing grains: a bed of ``height`` d at solid fraction 0.6."""
+        d = self.diameter
+        volume = self.plate_area * self.height * d
+        return int(round(0.6 * volume / (math.pi * d**3 / 6)))
+
+    def to_dict(self):
+        """Parameters as plain data (material expanded)."""
+        out = asdict(self)
+        out["kind"] = self.kind
+        out["material"] = asdict(self.material)
+        out["material"].pop("_c_e", None)
+        out["size"] = list(self.size)
+        out["tiles"] = list(self.tiles)
+        return out
+
+
+@dataclass(frozen=True)
+class ShearCell(Scene):
+    """Plane-shear cell (seed Fig. SETUP c).  Build with :func:`shear_cell`."""
+
+    wall_velocity: float = 1.0
+    pressure: float = 2000.0
+    detached_fraction: float = 0.1
+    plate_damping: float = 0.0
+    kind: str = field(default="shear_cell", init=False)
+
+    def __post_init__(self):
+        self._check_common("shear cell", MIN_CELL_HEIGHT)
+        _number("wall_velocity", self.wall_velocity, lo=0, hi=100, unit="m/s")
+        _number("pressure", self.pressure, lo=0, lo_open=True, unit="Pa")
+        _number("detached_fraction", self.detached_fraction, lo=0, hi=1)
+        _number("plate_damping", self.plate_damping, lo=0, unit="(critical damping ratio)")
+
+    @property
+    def shear_rate(self):
+        """Global shear rate V / H [s^-1] (H = ``height`` diameters)."""
+        return self.wall_velocity / (self.height * self.diameter)
+
+
+@dataclass(frozen=True)
+class InclinedChute(Scene):
+    """Inclined chute with a free surface (seed Fig. SETUP b).  Build with
+    :func:`inclined_chute`."""
+
+    angle: float = 25.0
+    destabilise_angle: float = None
+    kind: str = field(default="inclined_chute", init=False)
+
+    def __post_init__(self):
+        self._check_common("chute", MIN_CHUTE_HEIGHT)
+        _number("angle", self.angle, lo=0, hi=90, lo_open=True, hi_open=True, unit="degrees")
+        if self.destabilise_angle is None:
+            object.__setattr__(self, "destabilise_angle", max(self.angle, 30.0))
+        _number("destabilise_angle", self.destabilise_angle, lo=self.angle, hi=90,
+                hi_open=True, unit="degrees")
+
+
+def shear_cell(diameter=0.005, wall_velocity=1.0, pressure=2000.0, size=SEED_SIZE, height=20,
+               material=None, seed=0, **options):
+    """A plane-shear cell (seed: Simulation Setup; Table 1).
+
+    Parameters
+    ----------
+    diameter : float
+        Grain diameter d [m] (seed: 0.005 or 0.0005).
+    wall_velocity : float
+        Top-plate velocity along x [m s^-1], 0 to 100 (seed: 1e-4 to 16).
+    pressure : float
+        Confining pressure on the top plate [Pa], > 0 (seed: 2000).
+    size : (int, int)
+        Domain size along x and z [diameters], >= 8 (seed: 40 x 40; smaller
+        sizes warn).
+    height : float
+        Bed height [diameters], >= 10 (seed: >= 20).  The bed holds
+        ``0.6 * size_x * size_z * height / (pi/6)`` grains.
+    material : Material, optional
+        Default: the seed's, ``Material(diameter, 1050.0)``.
+    seed : int
+        Random seed of the plates and the initial packing.
+    **options
+        ``plate_relief`` (d), ``tiles``, ``dt_factor``, ``detached_fraction``,
+        ``plate_damping`` (damping ratio of a linear damper on the top plate's
+        y motion, relative to critical on the bed's stiffness
+        :func:`plate_stiffness`; default 0: the grains' own dashpots damp the
+        plate, and a damper would carry part of the load while the bed
+        creeps).
+
+    Returns
+    -------
+    ShearCell
+    """
+    return ShearCell(diameter=diameter, size=tuple(size), height=height, material=material,
+                     seed=seed, wall_velocity=wall_velocity, pressure=pressure, **options)
+
+
+def inclined_chute(diameter=0.005, angle=25.0, size=SEED_SIZE, height=20, material=None, seed=0,
+                   **options):
+    """An inclined chute (seed: Simulation Setup).
+
+    The bed is poured and settled on the force plate under vertical gravity,
+    destabilised by tilting gravity to ``destabilise_angle`` (default the
+    larger of ``angle`` and 30 degrees, past the seed's ~20 degree angle of
+    repose), and then held at ``angle`` (the seed's hysteresis protocol).
+
+    Parameters
+    ----------
+    diameter : float
+        Grain diameter d [m].
+    angle : float
+        Inclination [degrees], in (0, 90) (seed: 20.5 to 28).
+    size : (int, int)
+        Domain size along x and z [diameters], >= 8.
+    height : float
+        Bed depth [diameters], >= 20 (seed).
+    material, seed, **options
+        As for :func:`shear_cell` (``destabilise_angle`` instead of the plate
+        options).
+
+    Returns
+    -------
+    InclinedChute
+    """
+    return InclinedChute(diameter=diameter, size=tuple(size), height=height, material=material,
+                         seed=seed, angle=angle, **options)
+
+
+# --------------------------------------------------------------------------
+# Building the DEM system of a scene
+# --------------------------------------------------------------------------
+def _plate_layer(scene, rng, y_mean, mirror=False):
+    from .dem.packing import bumpy_plate
+
+    d = scene.diameter
+    lx, lz = scene.size[0] * d, scene.size[1] * d
+    plate = bumpy_plate(lx, lz, d, y=y_mean, relief=scene.plate_relief, seed=rng)
+    if mirror:
+        # detached grains: one more grain a diameter below some sites
+        pick = rng.random(len(plate)) < getattr(scene, "detached_fraction", 0.0)
+        extra = plate[pick].copy()
+        extra[:, 1] -= d
+        plate = np.concatenate([plate, extra])
+    return plate
+
+
+def surface_roughness(plate, diameter, resolution=8):
+    """RMS height deviation of a plate's upper surface [m].
+
+    The surface is the envelope of the spheres' upper caps sampled on a grid
+    of ``resolution`` points per diameter, with the floor y = 0 where no
+    sphere covers; the seed reports S_a ~ 0.6 d for its plates (S3), which we
+    do not try to match exactly (definition not given).
+    """
+    x, y, z = plate[:, 0], plate[:, 1], plate[:, 2]
+    r = diameter / 2
+    gx = np.arange(x.min(), x.max(), diameter / resolution)
+    gz = np.arange(z.min(), z.max(), diameter / resolution)
+    best = np.zeros((gx.size, gz.size))
+    for xi, yi, zi in zip(x, y, z):
+        dx = gx[:, None] - xi
+        dz = gz[None, :] - zi
+        h2 = r * r - dx * dx - dz * dz
+        cap = np.where(h2 > 0, yi + np.sqrt(np.maximum(h2, 0)), 0.0)
+        np.maximum(best, cap, out=best)
+    return float(np.std(best))
+
+
+def build(scene):
+    """Create the DEM system of a scene, grains in a loose lattice (not yet settled).
+
+    Returns
+    -------
+    sim : basalseis.dem.System
+    info : dict
+        ``plate`` (indices of the force plate), ``top`` (indices of the top
+        plate, shear cell only), ``grains`` (indices of the flowing grains).
+    """
+    from .dem.packing import loose_lattice
+    from .dem.system import System
+
+    rng = np.random.default_rng(scene.seed)
+    d = scene.diameter
+    lx, lz = scene.size[0] * d, scene.size[1] * d
+    n = scene.n_grains
+    spacing = 1.06  # loose (Phi ~ 0.44); random velocities make the lattice collapse
+    per_layer = int(np.floor(lx / (spacing * d))) * int(np.floor(lz / (spacing * d)))
+    fill = (math.ceil(n / per_layer) + 0.01) * spacing * d
+    base = 1.5 * d
+    if isinstance(scene, ShearCell):
+        # room for the top plate and for dilation up to twice the bed height
+        ly = base + max(fill, 2.0 * scene.height * d) + 4.0 * d
+    else:
+        ly = base + fill + 3.0 * scene.height * d  # free surface: room to saltate
+    sim = System(box=(lx, ly, lz), periodic=(True, False, True), material=scene.material,
+                 dt_factor=scene.dt_factor)
+    bottom = _plate_layer(scene, rng, y_mean=0.5 * d + 0.5 * scene.plate_relief * d)
+    sim.add_particles(bottom, d / 2, fixed=True)
+    plate_idx = np.arange(len(bottom))
+    grains = loose_lattice([0, base, 0], [lx, base + fill, lz], d, n=n, spacing=spacing,
+                           jitter=0.05, seed=rng)
+    start = sim.n_particles
+    sim.add_particles(grains, d / 2, velocity=rng.normal(0.0, 0.2, grains.shape))
+    info = {"plate": plate_idx, "grains": np.arange(start, sim.n_particles), "top": None}
+    sim.set_force_plate(plate_idx, tiles=scene.tiles)
+    return sim, info
+
+
+def add_top_plate(scene, sim, info):
+    """Put the rigid top plate of a shear cell just above the bed's surface."""
+    d = scene.diameter
+    rng = np.random.default_rng(scene.seed + 7919)
+    highest = sim.positions[info["grains"], 1].max()
+    # the lowest detached grain hangs at least one diameter above the highest grain
+    layer_y = highest + 2.0 * d + 0.5 * scene.plate_relief * d
+    plate = _plate_layer(scene, rng, y_mean=layer_y, mirror=True)
+    # mirror the relief: the plate's bumps point down
+    plate[:, 1] = 2 * layer_y - plate[:, 1]
+    plate[plate[:, 1] > layer_y + d, 1] -= 2 * d  # detached grains hang below
+    first = sim.n_particles
+    sim.add_particles(plate, d / 2, fixed=True)
+    top = np.arange(first, sim.n_particles)
+    info["top"] = top
+    return top
+
+
+def plate_stiffness(scene):
+    """Rough normal stiffness of the bed under the top plate [N m^-1].
+
+    ``kn (Lx Lz / d^2) / (H / d)``: Lx Lz/d^2 columns of H/d contacts in
+    series.  Only used to scale the top plate's damper (``plate_damping``).
+    """
+    columns = scene.size[0] * scene.size[1]
+    return scene.material.kn * columns / scene.height

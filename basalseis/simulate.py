@@ -1,0 +1,451 @@
+"""Run a scene: prepare it, reach a steady state, record the force plate.
+
+:func:`simulate` is the one entry point::
+
+    ds = basalseis.simulate(scene, duration=1.0, sample_rate=100e3, out="run.nc",
+                            progress=True)
+
+Steps (seed: Simulation Setup, Wall Analyses):
+
+1. **Preparation.** Grains start on a loose lattice and settle under gravity
+   on the force plate.  A shear cell then gets its rigid top plate, pressed
+   with ``pressure`` and sheared at ``wall_velocity``; a chute is tilted to
+   ``destabilise_angle`` for one block and then held at ``angle``.
+2. **Steady state first.** The scene runs in blocks (shear cell: one unit of
+   shear strain, ``H / V``; chute: ``sqrt(H / g)``).  It is *stationary* when,
+   between two consecutive blocks, the block means of the monitored
+   quantities change by less than ``steady_tolerance`` of their scale: the
+   plate's shear force F_x and normal force F_y (scale: the mean F_y) and
+   the mean streamwise grain velocity (chute; scale: its own mean plus
+   sqrt(g d)); the top plate's height (shear cell) must change by less than
+   ``HEIGHT_TOLERANCE`` = 0.01 d, so that a bed still creeping is not taken
+   for steady.
+   After ``max_blocks`` blocks without passing, a ``SteadyStateWarning`` is
+   issued and recording starts anyway (``ds.attrs["steady"] = 0``).
+3. **Recording.** The time step is shortened to fit a whole number of steps
+   into each sample interval (``dt = 1 / (sample_rate * n)``,
+   ``n = ceil(t_col / (dt_factor * ...))``), so samples fall exactly at
+   ``k / sample_rate``.  Each sample holds the force on the plate at that
+   instant (the seed's method, the default ``sampling="instantaneous"``)
+   and the mean over the preceding interval (``"mean"``, a boxcar
+   anti-alias filter); both are stored, ``force_x/y/z`` and
+   ``force_tiles`` follow ``sampling``.
+4. **Nothing lost.** With ``out``, samples are appended to a netCDF file in
+   chunks as they are produced, and a checkpoint of the full state (grains,
+   plates, neighbour list, tangential histories) is written next to it
+   (``out + ".checkpoint.npz"``) after every chunk.  ``resume=True``
+   continues a killed run from its last checkpoint and gives the same
+   record, bit for bit on the same thread count, as an uninterrupted run.
+"""
+import math
+import os
+import warnings
+
+import numpy as np
+import xarray as xr
+
+from . import __version__
+from .scenes import InclinedChute, ShearCell, add_top_plate, build, plate_stiffness
+
+
+class SteadyStateWarning(UserWarning):
+    """The stationarity test did not pass before the block limit."""
+
+
+def _progress(total, desc, enabled):
+    if not enabled:
+        return None
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc=desc, unit="sim-s", unit_scale=False,
+                bar_format="{l_bar}{bar}| {n:.4g}/{total:.4g} s simulated [{elapsed}<{remaining}]")
+
+
+def _block_duration(scene, sim):
+    d = scene.diameter
+    if isinstance(scene, ShearCell):
+        if scene.wall_velocity > 0:
+            return scene.height * d / scene.wall_velocity
+        return 200 * scene.material.collision_time
+    return math.sqrt(scene.height * d / 9.81)
+
+
+def _monitor(scene, sim, info, duration, n_points=20):
+    """Means over a block of the quantities the stationarity test watches."""
+    steps = max(1, int(round(duration / sim.dt / n_points)))
+    rows = []
+    for _ in range(n_points):
+        sim.run(steps=steps)
+        fx, fy, _ = sim.plate_force
+        row = [fx, -fy]
+        if isinstance(scene, ShearCell):
+            row.append(sim.top_plate["height"])
+        else:
+            row.append(sim.velocities[info["grains"], 0].mean())
+        rows.append(row)
+    return np.mean(rows, axis=0)
+
+
+#: Largest change of the top plate's block-mean height for a steady shear cell [d].
+HEIGHT_TOLERANCE = 0.01
+
+
+def _is_steady(scene, prev, cur, tolerance):
+    force_scale = max(abs(cur[1]), 1e-300)
+    if abs(cur[0] - prev[0]) > tolerance * force_scale:
+        return False
+    if abs(cur[1] - prev[1]) > tolerance * force_scale:
+        return False
+    if isinstance(scene, ShearCell):
+        return abs(cur[2] - prev[2]) <= HEIGHT_TOLERANCE * scene.diameter
+    scale = abs(cur[2]) + math.sqrt(9.81 * scene.diameter)
+    return abs(cur[2] - prev[2]) <= tolerance * scale
+
+
+def _settle(scene, sim, info, max_time=0.5):
+    """Let the grains settle under gravity until they are nearly at rest."""
+    d = scene.diameter
+    m = scene.material.mass
+    block = 100 * scene.material.collision_time * scene.dt_factor / 50
+    target = 1e-3 * len(info["grains"]) * m * 9.81 * d
+    top = sim.positions[info["grains"], 1].max()
+    fall = math.sqrt(2.0 * 0.3 * top / 9.81)  # time to compact the loose fill by 30 %
+    while sim.time < max_time:
+        sim.run(duration=block)
+        if sim.kinetic_energy() < target and sim.time > fall:
+            break
+
+
+def prepare(scene, progress=False, steady_tolerance=0.05, max_blocks=20):
+    """Build a scene and bring it to a steady state (steps 1-2 of the module doc).
+
+    Returns
+    -------
+    sim, info
+        The system and a dict with the particle groups and the steady-state
+        diagnostics (``steady``, ``blocks``, ``block_duration``,
+        ``prepare_time``).
+    """
+    sim, info = build(scene)
+    _settle(scene, sim, info)
+    d = scene.diameter
+    if isinstance(scene, ShearCell):
+        top = add_top_plate(scene, sim, info)
+        mass = len(top) * scene.material.mass
+        damping = scene.plate_damping * 2.0 * math.sqrt(plate_stiffness(scene) * mass)
+        sim.set_top_plate(top, velocity_x=scene.wall_velocity, pressure=scene.pressure,
+                          mass=mass, damping=damping)
+        info["plate_mass"], info["plate_damping"] = mass, damping
+    else:
+        tilt = math.radians(scene.destabilise_angle)
+        sim.gravity = (9.81 * math.sin(tilt), -9.81 * math.cos(tilt), 0.0)
+        sim.run(duration=_block_duration(scene, sim))
+        theta = math.radians(scene.angle)
+        sim.gravity = (9.81 * math.sin(theta), -9.81 * math.cos(theta), 0.0)
+    block = _block_duration(scene, sim)
+    bar = _progress(max_blocks * block, "steady state", progress)
+    prev = _monitor(scene, sim, info, block)
+    steady, blocks = False, 1
+    while blocks < max_blocks:
+        cur = _monitor(scene, sim, info, block)
+        blocks += 1
+        if bar is not None:
+            bar.update(block)
+        if _is_steady(scene, prev, cur, steady_tolerance):
+            steady = True
+            break
+        prev = cur
+    if bar is not None:
+        bar.close()
+    if not steady:
+        warnings.warn(f"no steady state after {blocks} blocks of {block:.3g} s (tolerance "
+                      f"{steady_tolerance}); recording anyway", SteadyStateWarning, stacklevel=3)
+    info.update(steady=int(steady), blocks=blocks, block_duration=block, prepare_time=sim.time)
+    return sim, info
+
+
+def steps_per_sample(scene, sample_rate):
+    """Steps per sample interval: the smallest n with 1/(sample_rate n) <= t_col/dt_factor."""
+    dt = scene.material.timestep(scene.dt_factor)
+    return max(1, math.ceil(1.0 / (sample_rate * dt) * (1 - 1e-12)))
+
+
+# --------------------------------------------------------------------------
+# Output
+# --------------------------------------------------------------------------
+_VARIABLES = {
+    # name: (dims, units, long_name)
+    "force_x": (("time",), "N", "streamwise force on the plate by the flow"),
+    "force_y": (("time",), "N", "plate-normal force on the plate by the flow (into the plate)"),
+    "force_z": (("time",), "N", "spanwise force on the plate by the flow"),
+    "force_instant": (("time", "component"), "N", "force on the plate at each sample instant"),
+    "force_mean": (("time", "component"), "N", "force on the plate averaged over each sample "
+                                              "interval"),
+    "force_tiles": (("time", "component", "tile_x", "tile_z"), "N",
+                    "force on each tile of the plate by the flow"),
+    "wall_contacts": (("time",), "1", "number of grains touching the plate"),
+    "wall_slip_velocity": (("time", "component"), "m s-1",
+                           "mean velocity of the grains touching the plate"),
+    "wall_velocity_square": (("time", "component"), "m2 s-2",
+                             "mean squared velocity of the grains touching the plate"),
+    "top_plate_height": (("time",), "m", "height change of the top plate since it was set"),
+    "top_plate_velocity_y": (("time",), "m s-1", "plate-normal velocity of the top plate"),
+}
+
+
+def _to_arrays(rec, sampling, tiles):
+    """Convert raw samples (force on plate particles, y up) to dataset arrays."""
+    flip = np.array([1.0, -1.0, 1.0])  # y positive into the plate
+    inst = rec["inst"] * flip
+    mean = rec["mean"] * flip
+    chosen = inst if sampling == "instantaneous" else mean
+    ntx, ntz = tiles
+    ns = inst.shape[0]
+    count = rec["wall"][:, 0]
+    safe = np.maximum(count, 1)[:, None]
+    out = {
+        "force_instant": inst.sum(axis=1),
+        "force_mean": mean.sum(axis=1),
+        "force_tiles": chosen.reshape(ns, ntx, ntz, 3).transpose(0, 3, 1, 2),
+        "wall_contacts": count,
+        "wall_slip_velocity": np.where(count[:, None] > 0, rec["wall"][:, 1:4] / safe, np.nan),
+        "wall_velocity_square": np.where(count[:, None] > 0, rec["wall"][:, 4:7] / safe,
+                                         np.nan),
+        "top_plate_height": rec["top"][:, 0],
+        "top_plate_velocity_y": rec["top"][:, 1],
+    }
+    total = chosen.sum(axis=1)
+    out["force_x"], out["force_y"], out["force_z"] = total[:, 0], total[:, 1], total[:, 2]
+    return out
+
+
+def _attrs(scene, sim, info, sample_rate, n_per, sampling):
+    attrs = {}
+    for key, value in scene.to_dict().items():
+        if key == "material":
+            for mk, mv in value.items():
+                attrs[f"material_{mk}"] = mv
+            attrs["kn"] = value["kn"]
+            attrs["density"] = value["density"]
+        elif isinstance(value, (list, tuple)):
+            attrs[key] = np.asarray(value)
+        elif value is not None:
+            attrs[key] = value
+    attrs.update({
+        "scene": scene.kind,
+        "sample_rate": float(sample_rate),
+        "sampling": sampling,
+        "steps_per_sample": int(n_per),
+        "dt": float(1.0 / (sample_rate * n_per)),
+        "collision_time": scene.material.collision_time,
+        "skin": sim.skin,
+        "plate_area": scene.plate_area,
+        "n_grains": int(len(info["grains"])),
+        "n_plate_particles": int(len(info["plate"])),
+        "steady": int(info["steady"]),
+        "steady_blocks": int(info["blocks"]),
+        "block_duration": float(info["block_duration"]),
+        "record_start": float(info["prepare_time"]),
+        "Conventions": "CF-1.8",
+        "history": f"basalseis {__version__} simulate()",
+        "source": "basalseis DEM (linear spring-dashpot, Coulomb friction)",
+    })
+    if "plate_mass" in info:
+        attrs["top_plate_mass"] = float(info["plate_mass"])
+        attrs["top_plate_damping"] = float(info["plate_damping"])
+    return attrs
+
+
+def _open_netcdf(path, tiles, attrs, resume):
+    import netCDF4
+
+    if resume and os.path.exists(path):
+        return netCDF4.Dataset(path, "a")
+    nc = netCDF4.Dataset(path, "w", format="NETCDF4")
+    nc.createDimension("time", None)
+    nc.createDimension("component", 3)
+    nc.createDimension("tile_x", tiles[0])
+    nc.createDimension("tile_z", tiles[1])
+    t = nc.createVariable("time", "f8", ("time",))
+    t.units = "s"
+    t.long_name = "time since the start of the recording"
+    t.axis = "T"
+    comp = nc.createVariable("component", str, ("component",))
+    comp[:] = np.array(["x", "y", "z"], dtype=object)
+    comp.long_name = "force or velocity component (x streamwise, y plate-normal, z spanwise)"
+    for name, (dims, units, long_name) in _VARIABLES.items():
+        var = nc.createVariable(name, "f8", dims, zlib=True, complevel=1)
+        var.units = units
+        var.long_name = long_name
+    for key, value in attrs.items():
+        nc.setncattr(key, value)
+    return nc
+
+
+def _append(nc, start, arrays, times):
+    stop = start + len(times)
+    nc["time"][start:stop] = times
+    for name, arr in arrays.items():
+        nc[name][start:stop] = arr
+    nc.sync()
+
+
+def _dataset(chunks, times, attrs, tiles):
+    data = {name: np.concatenate([c[name] for c in chunks]) if chunks else
+            np.zeros((0,) + (3,) * (len(dims) > 1)) for name, (dims, _, _) in _VARIABLES.items()}
+    coords = {"time": ("time", times, {"units": "s",
+                                       "long_name": "time since the start of the recording"}),
+              "component": ("component", np.array(["x", "y", "z"])),
+              "tile_x": ("tile_x", np.arange(tiles[0])), "tile_z": ("tile_z", np.arange(tiles[1]))}
+    variables = {}
+    for name, (dims, units, long_name) in _VARIABLES.items():
+        variables[name] = (dims, data[name], {"units": units, "long_name": long_name})
+    return xr.Dataset(variables, coords=coords, attrs=attrs)
+
+
+def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, resume=False,
+             sampling="instantaneous", chunk_duration=None, steady_tolerance=0.05,
+             max_blocks=20):
+    """Run a scene to a steady state and record its force plate.
+
+    Parameters
+    ----------
+    scene : ShearCell or InclinedChute
+        From :func:`basalseis.scenes.shear_cell` or :func:`~basalseis.scenes.inclined_chute`.
+    duration : float
+        Length of the record [s], > 0.
+    sample_rate : float
+        Sampling rate of the force plate [Hz], > 0 (seed: 100 kHz).
+    out : str or path, optional
+        netCDF file the record is appended to as it is produced; a checkpoint
+        is kept beside it (``out + ".checkpoint.npz"``).
+    progress : bool
+        Show tqdm progress bars (simulated time, ETA).
+    resume : bool
+        Continue a killed run from the checkpoint beside ``out``.
+    sampling : {"instantaneous", "mean"}
+        What ``force_x/y/z`` and ``force_tiles`` hold: the force at each
+        sample instant (the seed's method, default) or its mean over each
+        sample interval.  Both totals are always stored (``force_instant``,
+        ``force_mean``).
+    chunk_duration : float, optional
+        Simulated time per appended chunk and checkpoint [s]; default
+        ``min(duration, max(duration / 20, 1000 / sample_rate))``.
+    steady_tolerance : float
+        Relative tolerance of the stationarity test (see module doc).
+    max_blocks : int
+        Block limit of the stationarity test.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``force_x``, ``force_y``, ``force_z`` (dim ``time``) [N], the force on
+        the plate by the flow with ``force_y`` positive into the plate;
+        ``force_tiles`` (time, component, tile_x, tile_z) [N]; ``force_instant``
+        and ``force_mean`` (time, component) [N]; wall kinematics; top-plate
+        height and velocity; attributes with every scene, material and
+        numerical parameter, ``plate_area`` [m^2] and the wall friction
+        ``mu_w`` (Eq. MU_W) and wall granular temperatures (Eq. WALLGT).
+    """
+    from .dem.system import System  # noqa: F401  (compile early for a clear error)
+
+    if not isinstance(scene, (ShearCell, InclinedChute)):
+        raise TypeError(f"scene must be a ShearCell or InclinedChute, got {type(scene).__name__}")
+    for name, value in (("duration", duration), ("sample_rate", sample_rate)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                or not math.isfinite(value) or value <= 0:
+            raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    if sampling not in ("instantaneous", "mean"):
+        raise ValueError(f"sampling must be 'instantaneous' or 'mean', got {sampling!r}")
+    if resume and out is None:
+        raise ValueError("resume=True needs out (the file to continue)")
+    n_per = steps_per_sample(scene, sample_rate)
+    n_samples = int(round(duration * sample_rate))
+    if n_samples < 1:
+        raise ValueError(f"duration ({duration} s) holds no sample at {sample_rate} Hz")
+    if chunk_duration is None:
+        chunk_duration = min(duration, max(duration / 20, 1000 / sample_rate))
+    chunk = max(1, int(round(chunk_duration * sample_rate)))
+    checkpoint = None if out is None else os.fspath(out) + ".checkpoint.npz"
+
+    done = 0
+    if resume and checkpoint and os.path.exists(checkpoint):
+        sim, info = build(scene)
+        if isinstance(scene, ShearCell):
+            add_top_plate(scene, sim, info)
+        saved = np.load(checkpoint, allow_pickle=False)
+        sim.set_state(saved)
+        done = int(saved["_samples"])
+        info.update({k: float(saved["_info"][i]) for i, k in
+                     enumerate(("steady", "blocks", "block_duration", "prepare_time",
+                                "plate_mass", "plate_damping"))})
+        if not isinstance(scene, ShearCell):
+            info.pop("plate_mass")
+            info.pop("plate_damping")
+    else:
+        sim, info = prepare(scene, progress=progress, steady_tolerance=steady_tolerance,
+                            max_blocks=max_blocks)
+        sim.set_timestep(1.0 / (sample_rate * n_per))
+    attrs = _attrs(scene, sim, info, sample_rate, n_per, sampling)
+    nc = None if out is None else _open_netcdf(os.fspath(out), scene.tiles, attrs,
+                                               resume and done > 0)
+    chunks, bar = [], _progress(duration, "recording", progress)
+    if bar is not None:
+        bar.update(done / sample_rate)
+    try:
+        while done < n_samples:
+            k = min(chunk, n_samples - done)
+            rec = sim.record(k, n_per)
+            arrays = _to_arrays(rec, sampling, scene.tiles)
+            times = (done + 1 + np.arange(k)) / sample_rate
+            if nc is not None:
+                _append(nc, done, arrays, times)
+            else:
+                chunks.append(arrays)
+            done += k
+            if checkpoint is not None:
+                state = sim.get_state()
+                state["_samples"] = np.array(done)
+                state["_info"] = np.array([info["steady"], info["blocks"],
+                                           info["block_duration"], info["prepare_time"],
+                                           info.get("plate_mass", 0.0),
+                                           info.get("plate_damping", 0.0)])
+                tmp = checkpoint + ".tmp.npz"
+                np.savez(tmp, **state)
+                os.replace(tmp, checkpoint)
+            if bar is not None:
+                bar.update(k / sample_rate)
+    finally:
+        if bar is not None:
+            bar.close()
+        if nc is not None:
+            nc.close()
+    if out is not None:
+        with xr.open_dataset(out) as stored:
+            ds = stored.load()
+    else:
+        times = (1 + np.arange(n_samples)) / sample_rate
+        ds = _dataset(chunks, times, attrs, scene.tiles)
+    _wall_summary(ds)
+    return ds
+
+
+def _wall_summary(ds):
+    """Wall friction mu_w (Eq. MU_W) and wall granular temperature (Eq. WALLGT) as attrs.
+
+    T_w,i = <v_i^2>_w - <v_i>_w^2, with <.>_w the average over the grains
+    touching the plate and over time: the mean squared fluctuation of the
+    wall grains' velocities about their time- and wall-averaged slip
+    velocity V_i^w (our reading of Eq. WALLGT).
+    """
+    fy = float(ds["force_y"].mean())
+    ds.attrs["mu_w"] = float(ds["force_x"].mean()) / fy if fy != 0 else float("nan")
+    weights = ds["wall_contacts"]
+    if float(weights.sum()) > 0:
+        slip = (ds["wall_slip_velocity"] * weights).sum("time") / weights.sum()
+        square = (ds["wall_velocity_square"] * weights).sum("time") / weights.sum()
+        temp = square - slip**2
+        for i, c in enumerate("xyz"):
+            ds.attrs[f"wall_slip_velocity_{c}"] = float(slip[i])
+            ds.attrs[f"wall_granular_temperature_{c}"] = float(temp[i])
+        ds.attrs["wall_granular_temperature"] = float(temp.mean())

@@ -1,0 +1,121 @@
+"""Scenes and the force plate: parameters, force balance, sampling, resume."""
+import warnings
+
+import numpy as np
+import pytest
+
+import basalseis
+from basalseis.scenes import SmallDomainWarning, inclined_chute, shear_cell
+from basalseis.simulate import simulate, steps_per_sample
+
+warnings.filterwarnings("ignore", category=SmallDomainWarning)
+
+
+@pytest.mark.parametrize("call, match", [
+    (lambda: shear_cell(pressure=-1.0), "pressure"),
+    (lambda: shear_cell(wall_velocity=-1.0), "wall_velocity"),
+    (lambda: shear_cell(size=(4, 40)), "size"),
+    (lambda: shear_cell(height=5), "height"),
+    (lambda: inclined_chute(height=10), "height"),
+    (lambda: inclined_chute(angle=0.0), "angle"),
+    (lambda: inclined_chute(angle=90.0), "angle"),
+    (lambda: inclined_chute(angle=95.0), "angle"),
+    (lambda: shear_cell(diameter=0.005, material=basalseis.Material(0.001, 1050.0)),
+     "diameter"),
+])
+def test_bad_scene_parameters(call, match):
+    with pytest.raises(ValueError, match=match):
+        call()
+
+
+def test_small_domain_warns():
+    with pytest.warns(SmallDomainWarning):
+        shear_cell(size=(8, 8), height=10)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        shear_cell(size=(40, 40), height=20)
+
+
+def test_seed_parameters():
+    cell = shear_cell()
+    assert cell.size == (40, 40) and cell.height == 20 and cell.pressure == 2000.0
+    assert cell.material.kn == pytest.approx(2e8 * 0.005)
+    assert cell.plate_area == pytest.approx((40 * 0.005) ** 2)
+    # Table 1: dt = t_col/50; the sample interval holds a whole number of steps
+    n = steps_per_sample(cell, 100e3)
+    assert 1.0 / (100e3 * n) <= cell.material.timestep(50) < 1.0 / (100e3 * (n - 1))
+
+
+@pytest.fixture(scope="module")
+def small_run(tmp_path_factory):
+    """A small dry shear cell (8 d x 8 d x 10 d, I ~ 0.1), steady, 0.2 s at 100 kHz."""
+    cell = shear_cell(size=(8, 8), height=10, wall_velocity=2.0, seed=3)
+    out = tmp_path_factory.mktemp("run") / "run.nc"
+    ds = simulate(cell, duration=0.2, sample_rate=100e3, out=out, chunk_duration=0.01)
+    return cell, ds, out
+
+
+def test_record_length_and_sampling(small_run):
+    cell, ds, _ = small_run
+    assert ds.sizes["time"] == 20000
+    np.testing.assert_allclose(np.diff(ds["time"].values), 1e-5, rtol=1e-9)
+    for name in ("force_x", "force_y", "force_z"):
+        assert ds[name].attrs["units"] == "N" and ds[name].attrs["long_name"]
+    # tiles sum to the total to round-off
+    total = ds["force_tiles"].sum(["tile_x", "tile_z"])
+    np.testing.assert_allclose(total.sel(component="y"), ds["force_y"],
+                               rtol=1e-12, atol=1e-12 * float(abs(ds["force_y"]).max()))
+    assert ds.attrs["plate_area"] == pytest.approx(cell.plate_area)
+
+
+def test_steady_shear_cell_force_balance(small_run):
+    """Time-mean normal force on the plate = P A + grain weight (2 %): the top
+    plate carries no weight of its own and the cell has no side walls.  In an
+    8 d x 8 d cell the load rides on a few force chains and 20 ms means scatter
+    by ~10 %; over 0.2 s (8 strain units) the mean settles to ~1 %."""
+    cell, ds, _ = small_run
+    weight = ds.attrs["n_grains"] * cell.material.mass * 9.81
+    expected = cell.pressure * cell.plate_area + weight
+    assert float(ds["force_y"].mean()) == pytest.approx(expected, rel=2e-2)
+    assert ds.attrs["steady"] == 1
+    assert 0.0 < ds.attrs["mu_w"] < 1.0
+    # no ringing: the plate's y velocity stays far below the shearing velocity
+    assert float(ds["top_plate_velocity_y"].std()) < 0.05 * cell.wall_velocity
+
+
+@pytest.mark.xfail(strict=True, reason="known (issue #3 note): an 8 d cell on a square-lattice "
+                   "plate keeps compacting by ~0.03 d per unit strain after the stationarity "
+                   "test passes (ordering of the monodisperse bed)")
+def test_top_plate_does_not_drift(small_run):
+    cell, ds, _ = small_run
+    height = ds["top_plate_height"].values
+    trend = np.polyfit(ds["time"].values, height, 1)[0] * float(ds["time"][-1])
+    assert abs(trend) < 0.05 * cell.diameter
+
+
+def test_modes_agree_at_low_frequency(small_run):
+    """Instantaneous samples and interval means agree once averaged over 10 ms
+    (1000 samples, below 100 Hz): they differ only near the sampling rate.
+    3 % covers the sampling noise of the instantaneous record (its relative
+    scatter is ~0.5 per sample, i.e. ~1.5 % on 1000 correlated samples); the
+    means over the whole record agree to 1 %."""
+    _, ds, _ = small_run
+    inst = ds["force_instant"].sel(component="y").values
+    mean = ds["force_mean"].sel(component="y").values
+    np.testing.assert_allclose(inst.reshape(-1, 1000).mean(axis=1),
+                               mean.reshape(-1, 1000).mean(axis=1), rtol=3e-2)
+    assert inst.mean() == pytest.approx(mean.mean(), rel=1e-2)
+
+
+def test_resume_reproduces_uninterrupted_record(small_run, tmp_path):
+    """Stop after two chunks, resume: the record equals the uninterrupted one
+    (same chunking, same thread count: bit for bit)."""
+    cell, full, _ = small_run
+    out = tmp_path / "part.nc"
+    simulate(cell, duration=0.02, sample_rate=100e3, out=out, chunk_duration=0.01)
+    resumed = simulate(cell, duration=0.04, sample_rate=100e3, out=out, chunk_duration=0.01,
+                       resume=True)
+    part = full.isel(time=slice(0, 4000))
+    np.testing.assert_array_equal(resumed["force_y"].values, part["force_y"].values)
+    np.testing.assert_array_equal(resumed["force_tiles"].values, part["force_tiles"].values)
+    np.testing.assert_array_equal(resumed["time"].values, part["time"].values)
