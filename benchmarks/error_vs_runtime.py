@@ -5,8 +5,8 @@ For dt_factor 5 ... 200 it measures, against a dt_factor = 400 reference:
 * restitution of head-on impacts (pair of spheres, e_n = 0.05, 0.6, 0.99),
   averaged over random phases of the contact onset within a step;
 * contact duration of a pair (e_n = 0.6), zero crossings interpolated;
-* the mean force on the frozen plate under a settled bed (~2 000 grains) over
-  10 ms, relative to the reference;
+* the mean force on the frozen plate under the settled 1k bed of
+  ``benchmarks/_beds.py`` over 10 ms, relative to the reference;
 * energy drift of an elastic frictionless dense gas (512 spheres, 400 t_col,
   i.e. 2e4 steps at dt_factor 50);
 
@@ -68,28 +68,30 @@ def duration(dt_factor):
     return t_off - t_on, time.perf_counter() - t0
 
 
-def settled_bed(n=2000, n_side=10):
-    """Positions of a bed settled with soft springs (reused for every dt_factor)."""
-    mat = Material(D, 1050.0, kn=1e4)
-    height = 2.2 * n / (0.3 * n_side**2 / (np.pi / 6)) * D + 3 * D
-    sim = System(box=(n_side * D, height + 2 * D, n_side * D), periodic=(True, False, True),
-                 material=mat)
-    sim.add_particles(bumpy_plate(n_side * D, n_side * D, D, seed=1), R, fixed=True)
-    sim.add_particles(loose_lattice([0, 2 * D, 0], [n_side * D, height, n_side * D], D, n=n,
-                                    seed=2), R)
-    sim.run(duration=0.35)
-    return sim
+def settled_bed():
+    """The settled 1k bed of benchmarks/_beds.py (stiffened in stages, cached)."""
+    import os
+    import sys
+
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    from _beds import load_bed
+
+    return load_bed("1k", verbose=False)
 
 
-def bed_force(base, dt_factor, window=0.01):
+def bed_force(bed, dt_factor, window=0.01):
+    """Mean force on the frozen plate over ``window`` s, relative to the bed weight."""
     mat = Material(D, 1050.0)
-    sim = System(box=base.box, periodic=tuple(base.periodic), material=mat, dt_factor=dt_factor)
-    sim.add_particles(base.positions, R, fixed=base.fixed)
-    sim.run(duration=0.002)  # re-equilibrate at the seed stiffness
+    sim = System(box=tuple(bed["box"]), periodic=(True, False, True), material=mat,
+                 dt_factor=dt_factor)
+    fixed = bed["fixed"]
+    sim.add_particles(bed["positions"][fixed], bed["radius"][fixed], fixed=True)
+    sim.add_particles(bed["positions"][~fixed], bed["radius"][~fixed],
+                      velocity=bed["velocities"][~fixed], omega=bed["omegas"][~fixed])
     t0 = time.perf_counter()
     samples = []
     steps = max(1, int(round(1e-4 / sim.dt)))
-    while sim.time < 0.002 + window:
+    while sim.time < window:
         sim.run(steps=steps)
         samples.append(-sim.forces[sim.fixed].sum(axis=0)[1])
     weight = sim.masses[~sim.fixed].sum() * 9.81
