@@ -17,7 +17,8 @@ _LAZY = {
     "upscale": ("basalseis.upscale", None),
     "plot": ("basalseis.plot", None),
     "scenes": ("basalseis.scenes", None),
-    "simulate": ("basalseis.simulate", "simulate"),
+    "simulation": ("basalseis.simulation", None),
+    "simulate": ("basalseis.simulation", "simulate"),
 }
 
 __all__ = ["SimulationError", "__version__", *_LAZY]

@@ -31,13 +31,19 @@ def _demo(args):
         if sim.kinetic_energy() < 1e-6 * weight * d:
             break
     wall = time.perf_counter() - t0
-    load = -sim.forces[sim.fixed].sum(axis=0)[1]
+    settle_steps = sim.step
+    loads = []
+    for _ in range(20):  # time-mean plate load over 2000 steps
+        sim.run(steps=100)
+        loads.append(-sim.forces[sim.fixed].sum(axis=0)[1])
+    load = float(np.mean(loads))
     top = np.sort(sim.positions[free, 1])[-n_side**2 // 2:].mean()
     phi = slab_volume_fraction(sim.positions[free], d / 2, 3 * d, top - 3 * d,
                                sim.box[0] * sim.box[2])
-    print(f"  settled {n} grains (kn = {mat.kn:g} N/m, dt = {sim.dt:.3g} s) in {sim.step} steps, "
-          f"{wall:.1f} s wall, {sim.step * sim.n_particles / wall:.3g} particle-steps/s")
-    print(f"  packing fraction Phi = {phi:.3f}; plate load / bed weight = {load / weight:.4f}")
+    print(f"  settled {n} grains (kn = {mat.kn:g} N/m, dt = {sim.dt:.3g} s) in {settle_steps} steps, "
+          f"{wall:.1f} s wall, {settle_steps * sim.n_particles / wall:.3g} particle-steps/s")
+    print(f"  packing fraction Phi = {phi:.3f}; time-mean plate load / bed weight = "
+          f"{load / weight:.4f}")
     print("  head-on impacts at dt_factor 100 (restitution measured vs e_n):")
     for e in (0.05, 0.6, 0.99):
         mat = Material(d, 1050.0, restitution=e, friction=0.0)
@@ -58,7 +64,7 @@ def _run(args):
     from pathlib import Path
 
     from .scenefile import check_run, read_run
-    from .simulate import simulate
+    from .simulation import simulate
 
     try:
         scene, run = read_run(args.scene)

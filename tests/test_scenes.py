@@ -6,7 +6,7 @@ import pytest
 
 import basalseis
 from basalseis.scenes import SmallDomainWarning, inclined_chute, shear_cell
-from basalseis.simulate import simulate, steps_per_sample
+from basalseis.simulation import simulate, steps_per_sample
 
 warnings.filterwarnings("ignore", category=SmallDomainWarning)
 
@@ -119,3 +119,11 @@ def test_resume_reproduces_uninterrupted_record(small_run, tmp_path):
     np.testing.assert_array_equal(resumed["force_y"].values, part["force_y"].values)
     np.testing.assert_array_equal(resumed["force_tiles"].values, part["force_tiles"].values)
     np.testing.assert_array_equal(resumed["time"].values, part["time"].values)
+
+
+def test_simulate_is_the_function_after_importing_its_module():
+    """basalseis.simulate stays the function (the module is basalseis.simulation)."""
+    import basalseis.simulation  # noqa: F401
+
+    assert callable(basalseis.simulate)
+    assert basalseis.simulate is basalseis.simulation.simulate
