@@ -23,10 +23,10 @@ Steps (seed: Simulation Setup, Wall Analyses):
    After ``max_blocks`` blocks without passing, a ``SteadyStateWarning`` is
    issued and recording starts anyway (``ds.attrs["steady"] = 0``).
 3. **Recording.** The time step is shortened to fit a whole number of steps
-   into each sample interval (``dt = 1 / (sample_rate * n)``,
-   ``n = ceil(t_col / (dt_factor * ...))``), so samples fall exactly at
-   ``k / sample_rate``.  Each sample holds the force on the plate at that
-   instant (the seed's method, the default ``sampling="instantaneous"``)
+   into each sample interval: ``dt = 1 / (sample_rate * n)`` with
+   ``n = ceil(dt_factor / (sample_rate * t_col))``, so ``dt <= t_col /
+   dt_factor`` and samples fall exactly at ``k / sample_rate``.  Each
+   sample holds the force on the plate at that instant (the seed's method, the default ``sampling="instantaneous"``)
    and the mean over the preceding interval (``"mean"``, a boxcar
    anti-alias filter); both are stored, ``force_x/y/z`` and
    ``force_tiles`` follow ``sampling``.
