@@ -26,8 +26,9 @@ Steps (seed: Simulation Setup, Wall Analyses):
    into each sample interval: ``dt = 1 / (sample_rate * n)`` with
    ``n = ceil(dt_factor / (sample_rate * t_col))``, so ``dt <= t_col /
    dt_factor`` and samples fall exactly at ``k / sample_rate``.  Each
-   sample holds the force on the plate at that instant (the seed's method, the default ``sampling="instantaneous"``)
-   and the mean over the preceding interval (``"mean"``, a boxcar
+   sample holds the force on the plate at that instant (the seed's
+   method, the default ``sampling="instantaneous"``) and the mean over
+   the preceding interval (``"mean"``, a boxcar
    anti-alias filter); both are stored, ``force_x/y/z`` and
    ``force_tiles`` follow ``sampling``.
 4. **Nothing lost.** With ``out``, samples are appended to a netCDF file in
