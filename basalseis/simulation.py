@@ -129,7 +129,6 @@ def prepare(scene, progress=False, steady_tolerance=0.05, max_blocks=20):
     """
     sim, info = build(scene)
     _settle(scene, sim, info)
-    d = scene.diameter
     if isinstance(scene, ShearCell):
         top = add_top_plate(scene, sim, info)
         mass = len(top) * scene.material.mass
@@ -348,8 +347,6 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
         numerical parameter, ``plate_area`` [m^2] and the wall friction
         ``mu_w`` (Eq. MU_W) and wall granular temperatures (Eq. WALLGT).
     """
-    from .dem.system import System  # noqa: F401  (compile early for a clear error)
-
     if not isinstance(scene, (ShearCell, InclinedChute)):
         raise TypeError(f"scene must be a ShearCell or InclinedChute, got {type(scene).__name__}")
     for name, value in (("duration", duration), ("sample_rate", sample_rate)):

@@ -22,7 +22,7 @@ import time
 import numpy as np
 
 from basalseis.dem import Material, System
-from basalseis.dem.packing import bumpy_plate, loose_lattice
+from basalseis.dem.packing import loose_lattice
 
 D = 0.005
 R = D / 2
