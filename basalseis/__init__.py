@@ -12,6 +12,8 @@ __version__ = "0.1.0"
 _LAZY = {
     "Material": ("basalseis.dem.material", "Material"),
     "TANGENTIAL_PRESETS": ("basalseis.dem.material", "TANGENTIAL_PRESETS"),
+    "Fluid": ("basalseis.fluid", "Fluid"),
+    "fluid": ("basalseis.fluid", None),
     "dem": ("basalseis.dem", None),
     "spectra": ("basalseis.spectra", None),
     "upscale": ("basalseis.upscale", None),

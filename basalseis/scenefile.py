@@ -12,6 +12,10 @@ The format (checked against ``data_schemas/scene.schema.json``)::
     [material]                 # optional: any basalseis.Material field
     density = 1050.0           # [kg m-3]; diameter defaults to the scene's
 
+    [fluid]                    # optional, shear cells only: any basalseis.Fluid field
+    density = 1000.0           # [kg m-3]
+    viscosity = 8.9e-4         # [Pa s]
+
     [run]                      # optional: defaults for basalseis.simulate
     duration = 0.01            # length of the record [s]
     sample_rate = 100e3        # [Hz]
@@ -93,6 +97,10 @@ def scene_from_dict(document, source=None):
             fields.setdefault("diameter", params.get("diameter", default_d))
             fields.setdefault("density", DEFAULT_DENSITY)
             params["material"] = Material(**fields)
+        if "fluid" in params:
+            from .fluid import Fluid
+
+            params["fluid"] = Fluid(**params["fluid"])
         return factory(**params)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{head}{exc}") from exc
@@ -177,8 +185,11 @@ def scene_to_dict(scene, run=None):
     params = scene.to_dict()
     document = {"kind": params.pop("kind")}
     material = params.pop("material")
+    fluid = params.pop("fluid", None)
     document.update({k: v for k, v in params.items() if v is not None})
     document["material"] = {k: v for k, v in material.items() if v is not None}
+    if fluid is not None:
+        document["fluid"] = {k: v for k, v in fluid.items() if v is not None}
     if run:
         unknown = sorted(set(run) - set(RUN_KEYS))
         if unknown:

@@ -123,6 +123,9 @@ class Scene:
         out["kind"] = self.kind
         out["material"] = asdict(self.material)
         out["material"].pop("_c_e", None)
+        if "fluid" in out:
+            fluid = getattr(self, "fluid", None)
+            out["fluid"] = None if fluid is None else fluid.to_dict()
         out["size"] = list(self.size)
         out["tiles"] = list(self.tiles)
         return out
@@ -136,10 +139,20 @@ class ShearCell(Scene):
     pressure: float = 2000.0
     detached_fraction: float = 0.1
     plate_damping: float = 0.0
+    fluid: object = None
     kind: str = field(default="shear_cell", init=False)
 
     def __post_init__(self):
         self._check_common("shear cell", MIN_CELL_HEIGHT)
+        if self.fluid is not None:
+            from .fluid import Fluid
+
+            if isinstance(self.fluid, dict):
+                object.__setattr__(self, "fluid", Fluid(**self.fluid))
+            if not isinstance(self.fluid, Fluid):
+                raise TypeError(f"fluid must be a basalseis.Fluid or None, got "
+                                f"{type(self.fluid).__name__}")
+            self.fluid.check_grains(self.material.density, stacklevel=4)
         _number("wall_velocity", self.wall_velocity, lo=0, hi=100, unit="m/s")
         _number("pressure", self.pressure, lo=0, lo_open=True, unit="Pa")
         _number("detached_fraction", self.detached_fraction, lo=0, hi=1)
@@ -162,6 +175,8 @@ class InclinedChute(Scene):
 
     def __post_init__(self):
         self._check_common("chute", MIN_CHUTE_HEIGHT)
+        if getattr(self, "fluid", None) is not None:
+            raise ValueError(CHUTE_FLUID_MESSAGE)
         _number("angle", self.angle, lo=0, hi=90, lo_open=True, hi_open=True, unit="degrees")
         if self.destabilise_angle is None:
             object.__setattr__(self, "destabilise_angle", max(self.angle, 30.0))
@@ -169,8 +184,16 @@ class InclinedChute(Scene):
                 hi_open=True, unit="degrees")
 
 
+#: Why chutes take no fluid (see :func:`inclined_chute`).
+CHUTE_FLUID_MESSAGE = (
+    "fluid: submerged chutes are not supported. The seed runs its chutes dry; a submerged "
+    "chute needs the fluid's own free surface and its downslope flow, which the "
+    "y-resolved fluid of the shear cell (periodic, no mean pressure gradient along x) does "
+    "not model. Use a shear cell with fluid=basalseis.Fluid(...) instead.")
+
+
 def shear_cell(diameter=0.005, wall_velocity=1.0, pressure=2000.0, size=SEED_SIZE, height=20,
-               material=None, seed=0, **options):
+               material=None, seed=0, fluid=None, **options):
     """A plane-shear cell (seed: Simulation Setup; Table 1).
 
     Parameters
@@ -191,6 +214,14 @@ def shear_cell(diameter=0.005, wall_velocity=1.0, pressure=2000.0, size=SEED_SIZ
         Default: the seed's, ``Material(diameter, 1050.0)``.
     seed : int
         Random seed of the plates and the initial packing.
+    fluid : basalseis.Fluid, optional
+        Submerge the cell (seed: water, 8.9e-4 Pa s, and a 1e-2 Pa s liquid,
+        both 1000 kg m^-3).  The bed is packed dry, then the box is flooded
+        (fluid at rest, hydrostatic) before the top plate is pressed; see
+        :mod:`basalseis.fluid` for the coupling.  The confining ``pressure``
+        is an effective (grain) stress: fluid forces on the plate grains are
+        not applied to the plate.  A fluid at least as dense as the grains
+        warns (:class:`basalseis.fluid.FloatingBedWarning`).
     **options
         ``plate_relief`` (d), ``tiles``, ``dt_factor``, ``detached_fraction``,
         ``plate_damping`` (damping ratio of a linear damper on the top plate's
@@ -210,7 +241,8 @@ def shear_cell(diameter=0.005, wall_velocity=1.0, pressure=2000.0, size=SEED_SIZ
     ShearCell
     """
     return ShearCell(diameter=diameter, size=tuple(size), height=height, material=material,
-                     seed=seed, wall_velocity=wall_velocity, pressure=pressure, **options)
+                     seed=seed, wall_velocity=wall_velocity, pressure=pressure, fluid=fluid,
+                     **options)
 
 
 def inclined_chute(diameter=0.005, angle=25.0, size=SEED_SIZE, height=20, material=None, seed=0,
@@ -234,12 +266,16 @@ def inclined_chute(diameter=0.005, angle=25.0, size=SEED_SIZE, height=20, materi
         Bed depth [diameters], >= 20 (seed).
     material, seed, **options
         As for :func:`shear_cell` (``destabilise_angle`` instead of the plate
-        options).
+        options).  There is no ``fluid``: chutes run dry (a ``fluid`` option
+        is a ``ValueError`` that says why).
 
     Returns
     -------
     InclinedChute
     """
+    if options.get("fluid") is not None:
+        raise ValueError(CHUTE_FLUID_MESSAGE)
+    options.pop("fluid", None)
     return InclinedChute(diameter=diameter, size=tuple(size), height=height, material=material,
                          seed=seed, angle=angle, **options)
 

@@ -145,6 +145,9 @@ def prepare(scene, progress=False, steady_tolerance=0.05, max_blocks=20):
         sim.set_top_plate(top, velocity_x=scene.wall_velocity, pressure=scene.pressure,
                           mass=mass, damping=damping, damping_time=plate_damping_time(scene, mass))
         info["plate_mass"], info["plate_damping"] = mass, damping
+        if scene.fluid is not None:
+            # packed dry, flooded now: the fluid covers every grain and both plates
+            sim.set_fluid(scene.fluid)
     else:
         tilt = math.radians(scene.destabilise_angle)
         sim.gravity = (9.81 * math.sin(tilt), -9.81 * math.cos(tilt), 0.0)
@@ -231,7 +234,10 @@ def _to_arrays(rec, sampling, tiles):
 def _attrs(scene, sim, info, sample_rate, n_per, sampling):
     attrs = {}
     for key, value in scene.to_dict().items():
-        if key == "material":
+        if key == "fluid":
+            if value is not None:
+                attrs.update(_fluid_attrs(scene, sim))
+        elif key == "material":
             for mk, mv in value.items():
                 attrs[f"material_{mk}"] = mv
             attrs["kn"] = value["kn"]
@@ -263,6 +269,24 @@ def _attrs(scene, sim, info, sample_rate, n_per, sampling):
         attrs["top_plate_mass"] = float(info["plate_mass"])
         attrs["top_plate_damping"] = float(info["plate_damping"])
     return attrs
+
+
+def _fluid_attrs(scene, sim):
+    """Attributes of a submerged run: the fluid, its numerics, the seed's numbers."""
+    fluid = scene.fluid
+    nsub = sim.fluid_substeps
+    out = {"fluid_density": fluid.density, "fluid_viscosity": fluid.viscosity,
+           "fluid_cell_size": fluid.cell_size * scene.diameter,
+           "fluid_time_step": nsub * sim.dt, "fluid_substeps": int(nsub),
+           "fluid_model": "y-resolved, x-z averaged two-fluid model; Gidaspow drag "
+                          "(Ergun / Wen-Yu, Schiller-Naumann C_D); basalseis.fluid"}
+    numbers = fluid.dimensionless_numbers(scene.shear_rate, scene.pressure, scene.diameter,
+                                          scene.material.density)
+    for key in ("stokes_number", "viscous_number", "modified_inertial_number"):
+        out[f"global_{key}"] = float(numbers[key])
+    # N_Bag with the seed's Phi ~ 0.6 of the packed bed (Phi / (1 - Phi) St)
+    out["global_bagnold_number"] = float(0.6 / 0.4 * numbers["stokes_number"])
+    return out
 
 
 def _open_netcdf(path, tiles, attrs, resume, cg=None):
@@ -467,6 +491,8 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
         sim, info = build(scene)
         if isinstance(scene, ShearCell):
             add_top_plate(scene, sim, info)
+            if scene.fluid is not None:
+                sim.set_fluid(scene.fluid)  # its arrays come from the checkpoint
         saved = np.load(checkpoint, allow_pickle=False)
         sim.set_state(saved)
         done = int(saved["_samples"])

@@ -28,6 +28,7 @@ import numpy as np
 
 from .._numba import PARALLEL, SERIAL, njit, prange
 from .contact import contact, end_correction
+from .fluid import D_TIME, P_NSUB, fluid_forces, fluid_step
 from .neighbours import build
 from .plates import (move_rigid, rigid_contact_force, rigid_half_kick, tile_forces,
                      wall_kinematics)
@@ -39,6 +40,7 @@ STATUS = {
     2: "overlap larger than 5 % of a diameter",
     3: "particle left the (non-periodic) box",
     4: "particle moved more than half the skin in one step",
+    5: "fluid step unstable: drag relaxation faster than the fluid time step",
 }
 OVERLAP_LIMIT = 0.05  # fraction of the smaller diameter
 
@@ -52,12 +54,16 @@ def _flag(bad, c, code, particle):
 
 @njit(**SERIAL)
 def _kick_drift_one(i, c, x, v, w, f, tq, invm, invi, gravity, dt, box, periodic, x_build,
-                    half_skin2, bad):
+                    half_skin2, bad, fext):
     """Half kick and drift of free particle ``i``; returns its squared
-    displacement since the list build [m^2] and flags blow-ups in ``bad[c]``."""
+    displacement since the list build [m^2] and flags blow-ups in ``bad[c]``.
+
+    ``fext`` (N, 3) holds the fluid force [N] (empty in a dry scene)."""
     half = 0.5 * dt
+    wet = fext.shape[0] > 0
     for a in range(3):
-        v[i, a] += half * (f[i, a] * invm[i] + gravity[a])
+        fa = f[i, a] + fext[i, a] if wet else f[i, a]
+        v[i, a] += half * (fa * invm[i] + gravity[a])
         w[i, a] += half * tq[i, a] * invi[i]
         x[i, a] += dt * v[i, a]
     step2 = dt * dt * (v[i, 0] ** 2 + v[i, 1] ** 2 + v[i, 2] ** 2)
@@ -89,7 +95,7 @@ def _kick_drift_one(i, c, x, v, w, f, tq, invm, invi, gravity, dt, box, periodic
 
 @njit(**PARALLEL)
 def kick_drift(x, v, w, f, tq, invm, invi, fixed, gravity, dt, box, periodic, x_build,
-               half_skin2, bounds, maxdisp, bad):
+               half_skin2, bounds, maxdisp, bad, fext):
     """Half kick and drift of free particles; displacement and sanity checks.
 
     ``maxdisp[c]`` receives the largest squared displacement [m^2] since the
@@ -101,7 +107,7 @@ def kick_drift(x, v, w, f, tq, invm, invi, fixed, gravity, dt, box, periodic, x_
             if fixed[i]:
                 continue
             d2 = _kick_drift_one(i, c, x, v, w, f, tq, invm, invi, gravity, dt, box,
-                                 periodic, x_build, half_skin2, bad)
+                                 periodic, x_build, half_skin2, bad, fext)
             if d2 > worst:
                 worst = d2
         maxdisp[c] = worst
@@ -260,7 +266,7 @@ def pair_forces(x, v, w, f, tq, radius, invm, invi, gravity, start, nbr, hist, r
 def reduce_kick(x, v, w, f, tq, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt, bounds,
                 wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
                 kn, c_e, kt, etat_ratio, mu, hdt, frictional, kick, bad,
-                drift, box, periodic, x_build, half_skin2, maxdisp):
+                drift, box, periodic, x_build, half_skin2, maxdisp, fext):
     """Sum the chunk buffers (zeroing them), add wall contacts, half kick.
 
     ``hdt`` is the tangential-history increment time [s]; ``kick`` False
@@ -268,8 +274,10 @@ def reduce_kick(x, v, w, f, tq, fbuf, tbuf, invm, invi, radius, fixed, gravity, 
     the next step's half kick and drift follow in the same pass (one sweep
     over the particles per step instead of two; same arithmetic as calling
     :func:`kick_drift` afterwards), and ``maxdisp`` is filled as there.
+    ``fext`` (N, 3) is the fluid force [N] added in the kicks (empty: dry).
     """
     nchunk = fbuf.shape[0]
+    wet = fext.shape[0] > 0
     nwall = wall_axis.shape[0]
     half = 0.5 * dt
     for c in prange(bounds.shape[0] - 1):
@@ -367,11 +375,12 @@ def reduce_kick(x, v, w, f, tq, fbuf, tbuf, invm, invi, radius, fixed, gravity, 
             tq[i, 2] = tz
             if kick and not fixed[i]:
                 for a in range(3):
-                    v[i, a] += half * (f[i, a] * invm[i] + gravity[a])
+                    fa = f[i, a] + fext[i, a] if wet else f[i, a]
+                    v[i, a] += half * (fa * invm[i] + gravity[a])
                     w[i, a] += half * tq[i, a] * invi[i]
                 if drift:
                     d2 = _kick_drift_one(i, c, x, v, w, f, tq, invm, invi, gravity, dt, box,
-                                         periodic, x_build, half_skin2, bad)
+                                         periodic, x_build, half_skin2, bad, fext)
                     if d2 > worst:
                         worst = d2
         if drift:
@@ -414,7 +423,8 @@ def _report(status, code, step, particle):
 def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, dt,
             box, periodic, ncell, skin, x_build, start, nbr, hist, rows, fbuf, tbuf,
             bounds, kn, c_e, kt, etat_ratio, mu, frictional,
-            wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf, plates, record, status):
+            wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf, plates, record, status,
+            fluid):
     """Advance the system by ``nsteps`` velocity-Verlet steps.
 
     Arrays are updated in place; the (possibly rebuilt) neighbour list is
@@ -433,6 +443,12 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
     ``top[k] = [height, v_y, contact f_x, contact f_y]``.  Steps that end
     on a sample instant are not fused with the next kick, so sampled
     velocities are those of the sample time.
+    ``fluid = (params, cells, fext, diag)`` is the fluid of a submerged
+    scene (see :mod:`basalseis.dem.fluid`; an empty ``fext`` means dry, and
+    then no fluid code runs): after the contact forces of each step the
+    fluid forces at the new positions are evaluated into ``fext``, and
+    every ``params[P_NSUB]`` steps (counted from step 0) the fluid advances
+    by one fluid step (sub-cycling).
 
     Returns
     -------
@@ -440,6 +456,9 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
     """
     plate_idx, plate_tile, on_plate, tile_now, tile_acc, rigid_idx, rigid = plates
     n_per_sample, rec_inst, rec_mean, rec_wall, rec_top, mark, count = record
+    fparams, fcells, fext, fdiag = fluid
+    wet = fext.shape[0] > 0
+    nsub = int(fparams[P_NSUB]) if wet else 0
     has_plate = plate_idx.shape[0] > 0
     has_rigid = rigid_idx.shape[0] > 0
     nchunk = bounds.shape[0] - 1
@@ -451,7 +470,7 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
     for s in range(nsteps):
         if not fused:
             kick_drift(x, v, w, f, tq, invm, invi, fixed, gravity, dt, box, periodic, x_build,
-                       half_skin2, bounds, maxdisp, bad)
+                       half_skin2, bounds, maxdisp, bad, fext)
             if has_rigid:
                 rigid_half_kick(rigid, dt)
                 move_rigid(x, v, rigid_idx, rigid, dt, box, periodic)
@@ -477,12 +496,20 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
         if code != 0:
             _report(status, code, step0 + s, particle)
             return start, nbr, hist, rows, s
+        if wet:
+            fluid_forces(x, v, radius, fixed, fparams, fcells, fext, dt)
+            fdiag[D_TIME] += dt
+            if (step0 + s + 1) % nsub == 0:
+                fluid_step(x, v, radius, fparams, fcells, gravity, fdiag, status)
+                if status[0] != 0:
+                    status[1] = step0 + s
+                    return start, nbr, hist, rows, s
         sample = n_per_sample > 0 and (s + 1) % n_per_sample == 0
         fused = s + 1 < nsteps and not sample
         reduce_kick(x, v, w, f, tq, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt,
                     bounds, wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
                     kn, c_e, kt, etat_ratio, mu, dt, frictional, True, bad,
-                    fused, box, periodic, x_build, half_skin2, maxdisp)
+                    fused, box, periodic, x_build, half_skin2, maxdisp, fext)
         if has_rigid:
             rigid_contact_force(f, rigid_idx, rigid)
             rigid_half_kick(rigid, dt)
@@ -526,7 +553,7 @@ def evaluate_forces(x, v, w, f, tq, invm, invi, radius, fixed, gravity, box, per
     reduce_kick(x, v, w, f, tq, fbuf, tbuf, invm, invi, radius, fixed, gravity, 0.0, bounds,
                 wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
                 kn, c_e, kt, etat_ratio, mu, 0.0, frictional, False, bad,
-                False, box, periodic, x, 0.0, np.zeros(nchunk))
+                False, box, periodic, x, 0.0, np.zeros(nchunk), np.zeros((0, 3)))
     code, particle = _first_bad(bad)
     status[0] = code
     status[2] = particle

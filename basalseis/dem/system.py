@@ -6,6 +6,7 @@ import numpy as np
 
 from ..errors import SimulationError
 from . import engine
+from . import fluid as fluid_kernels
 from .material import Material
 from .neighbours import build, cells_for
 from .plates import RIGID_SIZE
@@ -20,6 +21,8 @@ DEFAULT_SKIN = 0.1
 #: (measured: a 1 000-particle bed ran at 6.3e6 particle-steps/s on one thread
 #: and 4.4e6 on two).
 PARALLEL_MIN_PARTICLES = 5000
+#: Floor of a fluid slab's fluid fraction (see :mod:`basalseis.dem.fluid`).
+MIN_FLUID_FRACTION = 0.2
 
 
 def _vector3(name, value):
@@ -146,6 +149,12 @@ class System:
         self._rigid_idx = np.zeros(0, np.int64)
         self._rigid = np.zeros(RIGID_SIZE)
         self._rigid[3] = 1.0
+        # fluid (dry: empty arrays, and no fluid code runs)
+        self.fluid = None
+        self._fluid_params = np.zeros(fluid_kernels.P_SIZE)
+        self._fluid_cells = np.zeros((0, fluid_kernels.C_SIZE))
+        self._fluid_diag = np.zeros(fluid_kernels.D_SIZE)
+        self._fext = np.zeros((0, 3))
 
     # --- set-up ---------------------------------------------------------------
     @property
@@ -498,6 +507,108 @@ class System:
         self._v[idx] = (velocity_x, 0.0, 0.0)
         self._dirty = True
 
+    def set_fluid(self, fluid):
+        """Fill the box with a liquid, two-way coupled to the grains.
+
+        The fluid is resolved in y on slabs of ``fluid.cell_size`` diameters
+        and averaged over x and z (see :mod:`basalseis.fluid` and
+        :mod:`basalseis.dem.fluid`); it starts at rest with a hydrostatic
+        pressure gradient along gravity's y component.  x and z must be
+        periodic.  Free grains then feel drag, buoyancy and the
+        pore-pressure gradient; fixed grains feel nothing but drag on the
+        fluid.  Particles added later are not covered: add the fluid last.
+
+        Parameters
+        ----------
+        fluid : basalseis.Fluid or None
+            ``None`` removes the fluid (dry again).
+        """
+        from ..fluid import Fluid
+
+        if fluid is None:
+            self.fluid = None
+            self._fext = np.zeros((0, 3))
+            self._fluid_cells = np.zeros((0, fluid_kernels.C_SIZE))
+            self._dirty = True
+            return
+        if not isinstance(fluid, Fluid):
+            raise TypeError(f"fluid must be a basalseis.Fluid, got {type(fluid).__name__}")
+        if not (self.periodic[0] and self.periodic[2]) or self.periodic[1]:
+            raise ValueError("a fluid needs a box periodic in x and z and bounded in y "
+                             f"(periodic = {self.periodic.tolist()})")
+        if self.n_particles == 0:
+            raise ValueError("add the particles before the fluid")
+        if len(self._wall_axis) and np.any(self._wall_axis != 1):
+            raise ValueError("a fluid allows planar walls normal to y only")
+        fluid.check_grains(self.material.density, stacklevel=2)
+        d = self.material.diameter
+        params, cells, diag = fluid_kernels.new_state(
+            self._x, self._v, self._radius, self.box, fluid.density, fluid.viscosity,
+            fluid.cell_size * d, 1, self._gravity)
+        params[fluid_kernels.P_EPS_MIN] = MIN_FLUID_FRACTION
+        self.fluid = fluid
+        self._fluid_params, self._fluid_cells, self._fluid_diag = params, cells, diag
+        self._fext = np.zeros((self.n_particles, 3))
+        self._dirty = True
+
+    @property
+    def fluid_substeps(self):
+        """DEM steps per fluid step: ``round(dt_f / dt)``, at least 1 (0 when dry)."""
+        if self.fluid is None:
+            return 0
+        return max(1, int(round(self.fluid.fluid_time_step(self.material.diameter) / self.dt)))
+
+    @property
+    def fluid_profile(self):
+        """The fluid's slab fields, a dict of arrays (K,) or (K, 3) (``None`` when dry).
+
+        ``y`` slab centres [m]; ``solid_fraction`` eps_s [-]; ``fluid_fraction``
+        eps_f [-]; ``velocity`` (K, 3) fluid velocity [m s^-1];
+        ``pressure_gradient`` dP/dy [Pa m^-1]; ``momentum`` (K, 3) fluid
+        momentum per slab [kg m s^-1] (y: from the kinematic u_y).
+        """
+        if self.fluid is None:
+            return None
+        fk = fluid_kernels
+        c = self._fluid_cells
+        h = self._fluid_params[fk.P_H]
+        vol = self._fluid_params[fk.P_AREA] * h
+        vel = c[:, [fk.C_UX, fk.C_UY, fk.C_UZ]].copy()
+        mass = self.fluid.density * c[:, fk.C_EPS_F] * vol
+        mom = np.stack([c[:, fk.C_MX], mass * vel[:, 1], c[:, fk.C_MZ]], axis=1)
+        return {"y": (np.arange(len(c)) + 0.5) * h, "solid_fraction": c[:, fk.C_EPS_S].copy(),
+                "fluid_fraction": c[:, fk.C_EPS_F].copy(), "velocity": vel,
+                "pressure_gradient": c[:, fk.C_DPDY].copy(), "momentum": mom}
+
+    @property
+    def fluid_forces(self):
+        """Fluid force on each particle at the current step (N, 3) [N] (zeros when dry)."""
+        self._ensure_forces()
+        if self.fluid is None:
+            return np.zeros((self.n_particles, 3))
+        return self._fext.copy()
+
+    def fluid_momentum(self):
+        """Momentum of the fluid along x and z (3,) [kg m s^-1] (y: 0, quasi-static).
+
+        Includes what the grains took from the fluid since the last fluid
+        step (the slabs' pending accounts), so that with
+        :meth:`momentum` it obeys the momentum balance at every step.
+        """
+        if self.fluid is None:
+            return np.zeros(3)
+        fk = fluid_kernels
+        c = self._fluid_cells
+        return np.array([np.sum(c[:, fk.C_MX] - c[:, fk.C_JX]), 0.0,
+                         np.sum(c[:, fk.C_MZ] - c[:, fk.C_JZ])])
+
+    @property
+    def fluid_wall_impulse(self):
+        """Impulse of the floor's viscous stress on the fluid since it was set (3,) [N s]."""
+        fk = fluid_kernels
+        d = self._fluid_diag
+        return np.array([d[fk.D_WALL_X], d[fk.D_WALL_Y], d[fk.D_WALL_Z]])
+
     @property
     def top_plate(self):
         """Top-plate state: dict of velocity (3,) [m/s], height change [m], contact force (2,) [N]."""
@@ -542,7 +653,8 @@ class System:
     _STATE_ARRAYS = ("_x", "_v", "_w", "_f", "_tq", "_radius", "_fixed", "_invm", "_invi",
                      "_wall_axis", "_wall_pos", "_wall_sign", "_wall_force", "_start", "_nbr",
                      "_hist", "_wall_hist", "_plate_idx", "_plate_tile", "_tile_now",
-                     "_tile_acc", "_rigid_idx", "_rigid", "_x_build", "_gravity")
+                     "_tile_acc", "_rigid_idx", "_rigid", "_x_build", "_gravity",
+                     "_fluid_params", "_fluid_cells", "_fluid_diag", "_fext")
 
     def get_state(self):
         """Everything needed to continue this run bit for bit, as a dict of arrays.
@@ -561,7 +673,8 @@ class System:
     def set_state(self, state):
         """Restore a state from :meth:`get_state` into a system built the same way."""
         for name in self._STATE_ARRAYS:
-            setattr(self, name, np.array(state[name]))
+            if name in state:  # fluid arrays are absent from older checkpoints
+                setattr(self, name, np.array(state[name]))
         if self._rigid.size < RIGID_SIZE:  # checkpoints before the slow-velocity damper
             self._rigid = np.concatenate([self._rigid, np.zeros(RIGID_SIZE - self._rigid.size)])
         time, step, rebuilds, dt = state["_scalars"]
@@ -688,6 +801,11 @@ class System:
             self._evaluate(status)
         finally:
             numba.set_num_threads(threads)
+        if self.fluid is not None:
+            if self._fext.shape[0] != n:
+                raise ValueError("particles were added after the fluid: call set_fluid again")
+            fluid_kernels.fluid_forces(self._x, self._v, self._radius, self._fixed,
+                                       self._fluid_params, self._fluid_cells, self._fext, 0.0)
         self._wall_force = self._wall_fbuf.sum(axis=0)
         if len(self._rigid_idx):
             self._rigid[10:12] = self._f[self._rigid_idx, :2].sum(axis=0)
@@ -715,6 +833,14 @@ class System:
         if code == 0:
             return
         p = int(status[2])
+        if code == 5:
+            h = self._fluid_params[fluid_kernels.P_H]
+            raise SimulationError(
+                f"simulation stopped at step {step} (t = {self.time:.6g} s): "
+                f"{engine.STATUS[5]} in fluid slab {p} (y = {(p + 0.5) * h:.4g} m, stability "
+                f"number {self._fluid_diag[fluid_kernels.D_STABILITY]:.3g} >= 1); pass a "
+                f"shorter Fluid(time_step=...) than {self.fluid_substeps * self.dt:.3g} s",
+                step=step, particle=None)
         reason = engine.STATUS.get(code, f"status {code}")
         raise SimulationError(
             f"simulation stopped at step {step} (t = {self.time:.6g} s): particle {p} "
@@ -775,6 +901,11 @@ class System:
         self._wall_force = self._wall_fbuf.sum(axis=0)
         self._raise_for(status, int(status[1]))
 
+    def _fluid_tuple(self):
+        if self.fluid is not None:
+            self._fluid_params[fluid_kernels.P_NSUB] = self.fluid_substeps
+        return (self._fluid_params, self._fluid_cells, self._fext, self._fluid_diag)
+
     def _call_advance(self, steps, record, plates, mat, status, dt):
         self._start, self._nbr, self._hist, self._rows, done = engine.advance(
             int(steps), self.step, self._x, self._v, self._w, self._f, self._tq, self._invm,
@@ -783,5 +914,5 @@ class System:
             self._rows, self._fbuf, self._tbuf, self._bounds, mat.kn, mat.damping_factor,
             mat.kt, mat.etat_ratio, mat.friction, mat.frictional, self._wall_axis,
             self._wall_pos, self._wall_sign, self._wall_hist, self._wall_fbuf, plates, record,
-            status)
+            status, self._fluid_tuple())
         return done

@@ -1,0 +1,295 @@
+"""Submerged scenes: the drag law, settling, buoyancy, momentum exchange, input checks."""
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+import basalseis
+from basalseis.dem import fluid as kernels
+from basalseis.dem.system import System
+from basalseis.fluid import (FloatingBedWarning, Fluid, buoyant_weight, drag_coefficient,
+                             hindered_velocity, momentum_exchange, terminal_velocity)
+from basalseis.scenes import SmallDomainWarning, inclined_chute, shear_cell
+
+warnings.filterwarnings("ignore", category=SmallDomainWarning)
+
+WATER = Fluid.preset("water")
+VISCOUS = Fluid.preset("viscous")
+RHO_P = 1050.0  # the seed's grains [kg m^-3]
+
+
+# --------------------------------------------------------------------------
+# The drag law and its closed forms
+# --------------------------------------------------------------------------
+def test_drag_coefficient_limits():
+    """Eq. CD: Stokes' 24/Re as Re -> 0 (the correction 0.15 Re^0.687 is 1.3e-4
+    at Re = 1e-5), and the Schiller-Naumann branch meets Newton's 0.44 at
+    Re = 1000 within 0.5 % (24/1000 (1 + 0.15 * 1000^0.687) = 0.4385)."""
+    assert drag_coefficient(1e-5) * 1e-5 / 24.0 == pytest.approx(1.0, abs=2e-4)
+    assert drag_coefficient(999.999) == pytest.approx(0.44, rel=5e-3)
+    assert drag_coefficient(2000.0) == 0.44
+
+
+def test_kernel_matches_numpy_twin():
+    """The compiled beta / eps_s times eps_s is the NumPy beta, both branches."""
+    d = 0.005
+    for ef in (0.3, 0.5, 0.8, 0.81, 0.95, 0.9999):
+        for slip in (0.0, 1e-4, 0.01, 0.3, 5.0):
+            ours = kernels.exchange_per_solid(ef, slip, d, WATER.density, WATER.viscosity)
+            assert ours * (1 - ef) == pytest.approx(
+                momentum_exchange(ef, slip, d, WATER), rel=1e-12)
+
+
+@pytest.mark.parametrize("slip", [1e-4, 0.05, 2.0])
+def test_dilute_limit_is_the_drag_on_one_sphere(slip):
+    """beta V_p / eps_s w -> 1/2 C_D rho_f (pi d^2 / 4) w^2 as eps_f -> 1 (the
+    remaining eps_f^-1.65 factor is 1 + 1.7e-9 at eps_s = 1e-9)."""
+    d = 0.005
+    es = 1e-9
+    force = momentum_exchange(1 - es, slip, d, WATER) * (math.pi * d**3 / 6) / es * slip
+    re = WATER.density * slip * d / WATER.viscosity
+    expected = 0.5 * drag_coefficient(re) * WATER.density * math.pi * d**2 / 4 * slip**2
+    assert force == pytest.approx(expected, rel=1e-7)
+
+
+def test_terminal_velocity_is_stokes_at_low_reynolds():
+    """Stokes' law (rho_p - rho_f) g d^2 / (18 eta) for a 50 um grain in the
+    viscous liquid: Re = 3.4e-5, so C_D exceeds Stokes' by 0.15 Re^0.687 =
+    1.3e-4 (the tolerance, 3e-4, holds that and nothing more)."""
+    d = 5e-5
+    stokes = (RHO_P - VISCOUS.density) * 9.81 * d**2 / (18 * VISCOUS.viscosity)
+    assert terminal_velocity(d, RHO_P, VISCOUS) == pytest.approx(stokes, rel=3e-4)
+
+
+def test_hindered_velocity_tends_to_terminal_and_falls_with_concentration():
+    """Dilute limit: the single-sphere speed (the Wen-Yu factor eps_f^-1.65 and
+    the return flow are 1e-6 at eps_s = 1e-6); then monotonic decrease, as
+    Richardson & Zaki's (1 - eps_s)^n with n ~ 2.4-4.65."""
+    d = 0.005
+    assert hindered_velocity(1e-6, d, RHO_P, WATER) == pytest.approx(
+        terminal_velocity(d, RHO_P, WATER), rel=1e-5)
+    speeds = [hindered_velocity(es, d, RHO_P, WATER) for es in (0.05, 0.1, 0.19, 0.3, 0.5)]
+    assert all(a > b for a, b in zip(speeds, speeds[1:]))
+    # Richardson-Zaki exponent n = ln(v/v_t) / ln(eps_f) in its published range
+    n = math.log(speeds[1] / terminal_velocity(d, RHO_P, WATER)) / math.log(0.9)
+    assert 2.3 < n < 4.7
+
+
+# --------------------------------------------------------------------------
+# Settling in the coupled DEM
+# --------------------------------------------------------------------------
+def _column(d, height, kn=1e4, width=16):
+    """A box periodic in x and z, bounded in y; soft contacts (no contact here
+    matters) for a long time step: dt = t_col/20."""
+    mat = basalseis.Material(d, RHO_P, kn=kn, friction=0.0)
+    side = width * d
+    return System(box=(side, height * d, side), periodic=(True, False, True), material=mat,
+                  dt_factor=20)
+
+
+@pytest.mark.parametrize("fluid, d, duration", [
+    (WATER, 0.005, 1.0),      # Re ~ 400: the Schiller-Naumann branch
+    (VISCOUS, 0.0005, 0.03),  # Re ~ 0.03: nearly Stokes
+])
+def test_single_sphere_reaches_terminal_velocity(fluid, d, duration):
+    """One grain settling from rest reaches the drag law's terminal speed within
+    2 %.  In a 16 d x 16 d x 2 d slab a single grain has eps_s = 1e-3, which
+    changes the drag by eps_f^-1.65 and the slip by the return flow, 0.2 %
+    together; the rest of the 2 % is the approach to terminal speed (e-folding
+    time ~0.1 s in water for 5 mm, 1.5 ms in the viscous liquid for 0.5 mm)."""
+    sim = _column(d, 200)
+    sim.add_particles([[8 * d, 190 * d, 8 * d]], d / 2)
+    sim.set_fluid(fluid)
+    sim.run(duration=duration)
+    expected = terminal_velocity(d, RHO_P, fluid)
+    assert -sim.velocities[0, 1] == pytest.approx(expected, rel=0.02)
+    # and the fluid's force (drag plus buoyancy) balances the weight
+    weight = RHO_P * math.pi * d**3 / 6 * 9.81
+    assert sim.fluid_forces[0, 1] == pytest.approx(weight, rel=0.02)
+
+
+def _suspension(fluid, solid_fraction, seed=1):
+    """Grains on a jittered cubic lattice at about ``solid_fraction`` in a
+    column 8 d x 60 d x 8 d over a flat floor, 20 d of clear fluid above."""
+    d = 0.005
+    sim = _column(d, 80, kn=1e3, width=8)
+    sim.add_wall("y", 0.0)
+    side, height = 8 * d, 60 * d
+    across = math.ceil(side / (d * (math.pi / 6 / solid_fraction) ** (1 / 3)))
+    step = side / across  # a whole number of sites across the periodic box
+    layers = int(round(solid_fraction * side * side * height / (math.pi * d**3 / 6)
+                       / across**2))
+    dy = height / layers
+    grid = np.stack(np.meshgrid((np.arange(across) + 0.5) * step,
+                                (np.arange(layers) + 0.5) * dy,
+                                (np.arange(across) + 0.5) * step, indexing="ij"), -1)
+    jitter = min(step, dy) - 1.02 * d
+    rng = np.random.default_rng(seed)
+    pts = grid.reshape(-1, 3) + rng.uniform(-jitter / 2, jitter / 2, (grid.size // 3, 3))
+    sim.add_particles(pts, d / 2)
+    sim.set_fluid(fluid)
+    return sim
+
+
+@pytest.mark.parametrize("fluid, solid_fraction", [
+    (WATER, 0.1),     # eps_f = 0.9: Wen-Yu branch, Re ~ 270
+    (VISCOUS, 0.3),   # eps_f = 0.7: Ergun branch
+])
+def test_homogeneous_suspension_settles_at_hindered_velocity(fluid, solid_fraction):
+    """The grains between 20 d and 40 d (far from the floor and from the
+    falling top of the suspension) sink at the hindered velocity of
+    Gidaspow's law for the solid fraction of their slabs, within 5 %
+    (measured: 0.2 %).  The local solid fraction is taken from the fluid
+    slabs (the lattice is a whole number of sites across the box, and the
+    speed depends on it steeply); grains keep colliding, but collisions conserve
+    momentum, so the mean speed is set by the drag balance."""
+    d = 0.005
+    sim = _suspension(fluid, solid_fraction)
+    sim.run(duration=0.6)
+    y = sim.positions[:, 1]
+    middle = (y > 20 * d) & (y < 40 * d)
+    speed = -sim.velocities[middle, 1].mean()
+    profile = sim.fluid_profile
+    slabs = (profile["y"] > 20 * d) & (profile["y"] < 40 * d)
+    eps_s = float(profile["solid_fraction"][slabs].mean())
+    assert eps_s == pytest.approx(solid_fraction, rel=0.1)
+    assert speed == pytest.approx(hindered_velocity(eps_s, d, RHO_P, fluid), rel=0.05)
+    # the displaced fluid flows up through the suspension (zero net volume
+    # flux: eps_f u_y = eps_s * speed in the bulk, within the grains' scatter)
+    up = profile["fluid_fraction"][slabs] * profile["velocity"][slabs, 1]
+    assert np.mean(up) == pytest.approx(eps_s * speed, rel=0.1)
+
+
+def test_momentum_exchange_is_conservative():
+    """Grains moving through a resting fluid: the change of grain plus fluid
+    momentum along x and z equals the floor's viscous impulse on the fluid,
+    to round-off (1e-12 of the momentum exchanged).  Frictionless grains and
+    a flat floor exert no tangential contact force, and gravity has no x or z
+    part, so nothing else acts.  The grains' momentum is taken at the next
+    half step, p + dt/2 F_fluid (velocity Verlet applies each step's fluid
+    force in two half kicks; the fluid books it once)."""
+    sim = _suspension(WATER, 0.2, seed=4)
+    rng = np.random.default_rng(5)
+    v = sim.velocities
+    v[:, 0] = rng.normal(0.3, 0.1, len(v))
+    v[:, 2] = rng.normal(-0.1, 0.1, len(v))
+    sim.velocities = v
+    mass = sim.masses[:, None]
+
+    def total():
+        grains = (mass * sim.velocities).sum(axis=0) + 0.5 * sim.dt * sim.fluid_forces.sum(axis=0)
+        return grains + sim.fluid_momentum() - sim.fluid_wall_impulse
+
+    before = total()
+    exchanged = np.abs(mass * v).sum(axis=0)
+    sim.run(steps=3 * sim.fluid_substeps + 7)  # three fluid steps and a pending account
+    moved = sim.fluid_momentum()
+    assert abs(moved[0]) > 1e-3 * exchanged[0]  # the fluid has been set moving
+    after = total()
+    for axis in (0, 2):
+        assert after[axis] == pytest.approx(before[axis], abs=1e-12 * exchanged[axis])
+
+
+# --------------------------------------------------------------------------
+# Buoyant weight on the force plate
+# --------------------------------------------------------------------------
+def _resting_bed(fluid):
+    """The 8 d x 8 d x 10 d shear-cell bed settled on its force plate, no top
+    plate; softer contacts and dt = t_col/10 keep it cheap."""
+    from basalseis.scenes import build
+    from basalseis.simulation import _settle
+
+    mat = basalseis.Material(0.005, RHO_P, kn=1e5)
+    cell = shear_cell(size=(8, 8), height=10, material=mat, dt_factor=10, seed=2)
+    sim, info = build(cell)
+    _settle(cell, sim, info)
+    if fluid is not None:
+        sim.set_fluid(fluid)
+    sim.run(duration=0.05)
+    force = np.mean([(sim.run(steps=20), -sim.plate_force[1])[1] for _ in range(200)])
+    return cell, sim, info, force
+
+
+def test_bed_at_rest_carries_its_buoyant_weight():
+    """Plate normal force of a bed at rest = sum (m - rho_f V) g within 1 %:
+    Eq. FD's -V dP/dy with the hydrostatic gradient lifts each grain by
+    rho_f V g (here 95 % of its weight: rho_f / rho_p = 0.952).  The dry bed
+    carries m g within 1 % as well (the reference of the drop)."""
+    cell, sim, info, dry = _resting_bed(None)
+    grains = len(info["grains"])
+    volume = grains * math.pi * cell.diameter**3 / 6
+    assert dry == pytest.approx(grains * cell.material.mass * 9.81, rel=0.01)
+    _, _, _, wet = _resting_bed(WATER)
+    assert wet == pytest.approx(buoyant_weight(volume, RHO_P, WATER), rel=0.01)
+
+
+def test_submerged_cell_at_rest_records_pressure_and_buoyant_weight():
+    """Through the scene and simulate: a submerged cell with the plate at rest
+    records P A + buoyant weight within 1 %, and its attributes carry the
+    fluid and the seed's dimensionless numbers."""
+    mat = basalseis.Material(0.005, RHO_P, kn=1e5)
+    cell = shear_cell(size=(8, 8), height=10, wall_velocity=0.0, pressure=20.0,
+                      material=mat, dt_factor=10, seed=2, fluid=WATER)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ds = basalseis.simulate(cell, duration=0.05, sample_rate=10e3)
+    volume = ds.attrs["n_grains"] * math.pi * cell.diameter**3 / 6
+    expected = cell.pressure * cell.plate_area + buoyant_weight(volume, RHO_P, WATER)
+    assert float(ds["force_y"].mean()) == pytest.approx(expected, rel=0.01)
+    assert ds.attrs["fluid_viscosity"] == WATER.viscosity
+    assert ds.attrs["fluid_density"] == WATER.density
+    assert ds.attrs["fluid_substeps"] >= 1
+    for key in ("global_stokes_number", "global_viscous_number",
+                "global_modified_inertial_number", "global_bagnold_number"):
+        assert key in ds.attrs
+
+
+# --------------------------------------------------------------------------
+# Input checks and the dry path
+# --------------------------------------------------------------------------
+@pytest.mark.parametrize("kwargs, match", [
+    ({"viscosity": 0.0}, "viscosity"),
+    ({"viscosity": -1e-3}, "viscosity"),
+    ({"density": 0.0}, "density"),
+    ({"density": float("nan")}, "density"),
+    ({"cell_size": 0.5}, "cell_size"),
+    ({"time_step": 0.0}, "time_step"),
+])
+def test_bad_fluid_parameters(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        Fluid(**kwargs)
+
+
+def test_fluid_denser_than_grains_warns():
+    with pytest.warns(FloatingBedWarning, match="floats"):
+        shear_cell(size=(8, 8), height=10, fluid=Fluid(density=1100.0, viscosity=1e-3))
+
+
+def test_chute_takes_no_fluid():
+    with pytest.raises(ValueError, match="submerged chutes"):
+        inclined_chute(size=(8, 8), fluid=WATER)
+
+
+def test_fluid_needs_periodic_x_and_z():
+    sim = System(box=(0.1, 0.1, 0.1), periodic=(False, False, True))
+    sim.add_particles([[0.05, 0.05, 0.05]], 0.0025)
+    with pytest.raises(ValueError, match="periodic"):
+        sim.set_fluid(WATER)
+
+
+def test_unstable_fluid_step_stops_with_a_clear_error():
+    """A fluid step far longer than the drag relaxation of a dense slab stops
+    the run naming the slab, instead of letting the fluid velocity explode."""
+    sim = _suspension(VISCOUS, 0.3)
+    sim.set_fluid(Fluid(density=1000.0, viscosity=1.0, time_step=0.05))
+    with pytest.raises(basalseis.SimulationError, match="fluid slab"):
+        sim.run(duration=0.2)
+
+
+def test_dry_scene_has_no_fluid_state():
+    """A dry system allocates no fluid arrays, so the engine skips all fluid code."""
+    sim = _column(0.005, 20)
+    sim.add_particles([[0.04, 0.05, 0.04]], 0.0025)
+    sim.run(steps=10)
+    assert sim.fluid is None and sim._fext.shape == (0, 3) and sim.fluid_profile is None
