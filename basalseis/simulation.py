@@ -565,8 +565,52 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
 
             cg_ds = snapshots_dataset([s for _, _, s in snaps], [t for _, t, _ in snaps], cg)
             ds = xr.merge([ds, cg_ds], combine_attrs="override")
+    if sim.fluid is not None:
+        profile = _fluid_profile(sim)
+        if out is not None:
+            _write_fluid_profile(os.fspath(out), profile)
+        ds = ds.assign_coords(fluid_y=profile["fluid_y"]).assign(
+            {k: v for k, v in profile.items() if k != "fluid_y"})
     _wall_summary(ds)
     return ds
+
+
+def _fluid_profile(sim):
+    """The fluid's slab fields at the end of the record, as DataArrays."""
+    prof = sim.fluid_profile
+    y = xr.DataArray(prof["y"], dims="fluid_y",
+                     attrs={"units": "m", "long_name": "height of the fluid slab centres"})
+    out = {"fluid_y": y}
+    for name, key, dims in (("fluid_velocity", "velocity", ("fluid_y", "component")),
+                            ("fluid_solid_fraction", "solid_fraction", ("fluid_y",)),
+                            ("fluid_pressure_gradient", "pressure_gradient", ("fluid_y",))):
+        units, long_name = _FLUID_VARIABLES[name]
+        out[name] = xr.DataArray(prof[key], dims=dims,
+                                 attrs={"units": units, "long_name": long_name})
+    return out
+
+
+#: Fluid profiles of a submerged run (at the end of the record): units, long_name.
+_FLUID_VARIABLES = {
+    "fluid_velocity": ("m s-1", "x-z averaged fluid velocity at the end of the record"),
+    "fluid_solid_fraction": ("1", "solid volume fraction of the fluid slabs at the end of "
+                                  "the record"),
+    "fluid_pressure_gradient": ("Pa m-1", "vertical fluid pressure gradient dP/dy at the end "
+                                          "of the record"),
+}
+
+
+def _write_fluid_profile(path, profile):
+    import netCDF4
+
+    with netCDF4.Dataset(path, "a") as nc:
+        if "fluid_y" not in nc.dimensions:
+            nc.createDimension("fluid_y", profile["fluid_y"].size)
+        for name, da in profile.items():
+            if name not in nc.variables:
+                var = nc.createVariable(name, "f8", da.dims)
+                var.setncatts(da.attrs)
+            nc.variables[name][:] = da.values
 
 
 def _wall_summary(ds):

@@ -10,9 +10,9 @@ from basalseis.dem import fluid as kernels
 from basalseis.dem.system import System
 from basalseis.fluid import (FloatingBedWarning, Fluid, buoyant_weight, drag_coefficient,
                              hindered_velocity, momentum_exchange, terminal_velocity)
-from basalseis.scenes import SmallDomainWarning, inclined_chute, shear_cell
+from basalseis.scenes import inclined_chute, shear_cell
 
-warnings.filterwarnings("ignore", category=SmallDomainWarning)
+pytestmark = pytest.mark.filterwarnings("ignore::basalseis.scenes.SmallDomainWarning")
 
 WATER = Fluid.preset("water")
 VISCOUS = Fluid.preset("viscous")
@@ -293,3 +293,33 @@ def test_dry_scene_has_no_fluid_state():
     sim.add_particles([[0.04, 0.05, 0.04]], 0.0025)
     sim.run(steps=10)
     assert sim.fluid is None and sim._fext.shape == (0, 3) and sim.fluid_profile is None
+
+
+# --------------------------------------------------------------------------
+# A sheared submerged cell: record, schema, resume
+# --------------------------------------------------------------------------
+def test_submerged_resume_reproduces_the_record_and_passes_the_schema(tmp_path):
+    """A submerged cell killed after one chunk and resumed gives the record of
+    the uninterrupted run bit for bit: the checkpoint holds the fluid's slabs,
+    their pending drag accounts and the fluid forces.  The dataset (with its
+    fluid profiles) passes the run-dataset schema."""
+    from basalseis import schemas
+
+    cell = shear_cell(size=(8, 8), height=10, wall_velocity=4.0, seed=3, dt_factor=10,
+                      fluid=VISCOUS)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        full = basalseis.simulate(cell, duration=0.01, out=tmp_path / "full.nc",
+                                  chunk_duration=0.005, max_blocks=2)
+        out = tmp_path / "part.nc"
+        basalseis.simulate(cell, duration=0.005, out=out, chunk_duration=0.005, max_blocks=2)
+        resumed = basalseis.simulate(cell, duration=0.01, out=out, chunk_duration=0.005,
+                                     resume=True, max_blocks=2)
+    np.testing.assert_array_equal(resumed["force_tiles"].values, full["force_tiles"].values)
+    np.testing.assert_array_equal(resumed["fluid_velocity"].values,
+                                  full["fluid_velocity"].values)
+    schemas.validate_dataset(full)
+    # the top plate drags the fluid along: it moves in +x above the bed
+    ux = full["fluid_velocity"].sel(component="x").values
+    assert ux.max() > 0.1 * cell.wall_velocity
+    assert np.all(np.isfinite(ux))

@@ -231,3 +231,27 @@ def test_console_script_bad_file(tmp_path):
     assert done.returncode == 2
     assert "unknown key 'young' in [material]" in done.stderr
     assert "Traceback" not in done.stderr
+
+
+# --------------------------------------------------------------------------
+# Submerged scenes
+# --------------------------------------------------------------------------
+def test_round_trip_submerged_cell(tmp_path):
+    from basalseis.fluid import Fluid
+
+    fluid = Fluid(density=998.0, viscosity=1.3e-3, cell_size=3.0, time_step=5e-5)
+    cell = scenes.shear_cell(size=(8, 8), height=10, fluid=fluid)
+    back = scenefile.read_scene(scenefile.write_scene(cell, tmp_path / "wet.toml"))
+    assert back == cell and back.fluid == fluid
+
+
+def test_fluid_table_is_checked(tmp_path):
+    path = _write(tmp_path, _cell() + "[fluid]\ndensity = 1000.0\nviscosity = 1e-3\ncolour = 1\n")
+    with pytest.raises(ValueError, match="colour"):
+        scenefile.read_scene(path)
+    path = _write(tmp_path, _cell() + "[fluid]\ndensity = 1000.0\nviscosity = -1.0\n")
+    with pytest.raises(ValueError, match="viscosity"):
+        scenefile.read_scene(path)
+    path = _write(tmp_path, _chute() + "[fluid]\ndensity = 1000.0\nviscosity = 1e-3\n")
+    with pytest.raises(ValueError, match="chute"):
+        scenefile.read_scene(path)
