@@ -305,8 +305,9 @@ def test_submerged_resume_reproduces_the_record_and_passes_the_schema(tmp_path):
     fluid profiles) passes the run-dataset schema."""
     from basalseis import schemas
 
+    mat = basalseis.Material(0.005, RHO_P, kn=1e5)  # kn / (P d) = 1e4: still rigid, cheaper
     cell = shear_cell(size=(8, 8), height=10, wall_velocity=4.0, seed=3, dt_factor=10,
-                      fluid=VISCOUS)
+                      material=mat, fluid=VISCOUS)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         full = basalseis.simulate(cell, duration=0.01, out=tmp_path / "full.nc",
