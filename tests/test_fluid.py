@@ -206,8 +206,11 @@ def _resting_bed(fluid):
     _settle(cell, sim, info)
     if fluid is not None:
         sim.set_fluid(fluid)
-    sim.run(duration=0.05)
-    force = np.mean([(sim.run(steps=20), -sim.plate_force[1])[1] for _ in range(200)])
+    # flooding makes the grains 20x lighter: the bed rebounds and breathes for
+    # ~0.2 s (+-1.5 % on the plate force) before it rests; then average 0.1 s
+    sim.run(duration=0.2)
+    steps = max(1, int(round(5e-4 / sim.dt)))
+    force = np.mean([(sim.run(steps=steps), -sim.plate_force[1])[1] for _ in range(200)])
     return cell, sim, info, force
 
 
@@ -220,8 +223,11 @@ def test_bed_at_rest_carries_its_buoyant_weight():
     grains = len(info["grains"])
     volume = grains * math.pi * cell.diameter**3 / 6
     assert dry == pytest.approx(grains * cell.material.mass * 9.81, rel=0.01)
-    _, _, _, wet = _resting_bed(WATER)
+    _, sim, _, wet = _resting_bed(WATER)
     assert wet == pytest.approx(buoyant_weight(volume, RHO_P, WATER), rel=0.01)
+    # the fluid's push on the grains is their buoyancy (plus a vanishing drag)
+    lift = sim.fluid_forces[info["grains"], 1].sum()
+    assert lift == pytest.approx(WATER.density * 9.81 * volume, rel=1e-3)
 
 
 def test_submerged_cell_at_rest_records_pressure_and_buoyant_weight():
