@@ -76,18 +76,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .dem.fluid import ERGUN_LIMIT, MIN_FLUID_FRACTION, NEWTON_REYNOLDS  # noqa: F401
+
 #: The seed's liquids (Methods): density [kg m^-3], viscosity [Pa s].
 FLUIDS = {
     "water": {"density": 1000.0, "viscosity": 8.9e-4},
     "viscous": {"density": 1000.0, "viscosity": 1.0e-2},
 }
-#: Fluid fraction below which Gidaspow's law uses Ergun's equation.
-ERGUN_LIMIT = 0.8
-#: Reynolds number above which C_D = 0.44 (Eq. CD).
-NEWTON_REYNOLDS = 1000.0
-#: Smallest fluid fraction a slab may take (a floor against empty-pore
-#: artefacts of the particle-to-slab kernel in the frozen plates).
-MIN_FLUID_FRACTION = 0.2
 #: Seed Table 1: dt_f = FLUID_STEP_PER_DIAMETER * d [s, d in m].
 FLUID_STEP_PER_DIAMETER = 2e-2
 
@@ -304,8 +299,9 @@ def hindered_velocity(solid_fraction, diameter, particle_density, fluid, gravity
     carried by the drag and by the pore-pressure gradient of the return
     flow, ``beta(w) w = eps_s eps_f (rho_p - rho_f) g`` for the slip
     ``w = u_f - v``; the grains then sink at ``eps_f w`` (Gidaspow's law,
-    seed Eq. GID; in the Wen--Yu branch this is a Richardson--Zaki law with
-    exponent about 3.65 at low Re).
+    seed Eq. GID; in the Wen--Yu branch at low Re this is a Richardson--Zaki
+    law ``v_t eps_f^n`` with n = 4.65, the slip's 3.65 plus one for the
+    return flow).
 
     Parameters
     ----------

@@ -257,6 +257,7 @@ def _attrs(scene, sim, info, sample_rate, n_per, sampling):
         "plate_area": scene.plate_area,
         "n_grains": int(len(info["grains"])),
         "n_plate_particles": int(len(info["plate"])),
+        "n_top_plate_particles": int(0 if info.get("top") is None else len(info["top"])),
         "steady": int(info["steady"]),
         "steady_blocks": int(info["blocks"]),
         "block_duration": float(info["block_duration"]),

@@ -8,7 +8,7 @@ Prints, for the cases of ``tests/test_fluid.py`` and a few more:
   between 20 d and 40 d against Gidaspow's hindered speed at the solid
   fraction of their slabs (``basalseis.fluid.hindered_velocity``);
   (near eps_f = 0.8, where Gidaspow's law switches from Wen--Yu to Ergun
-  with a jump of about 2x in beta, the grains of denser slabs feel Ergun:
+  with a jump of 1.15x-3.7x in beta, the grains of denser slabs feel Ergun:
   eps_s = 0.19 settles 15 % slower than the Wen--Yu value of its mean);
 * the hindered-settling error and wall time for fluid steps of 1/4, 1, 4
   and 16 times the seed's 0.02 d (the fluid-step convergence: error against

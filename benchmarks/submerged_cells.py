@@ -10,7 +10,8 @@ of the force plate at 100 kHz, and prints
 * the cost: wall seconds per simulated second of the recording and
   particle-steps per second, and the ratio to the dry cell;
 * the stationarity flag, the mean plate force against P A + buoyant weight;
-* Lambda (band 10 Hz .. 5 kHz), f_mean and f_c of the normal force
+* Lambda (band 10 Hz .. 5 kHz for 5 mm grains, scaled as 1/d), f_mean and
+  f_c of the normal force
   (:mod:`basalseis.spectra`), and the seed's numbers St, I_v, I_m.
 
 The records are kept as netCDF under ``--store`` (default
@@ -38,10 +39,12 @@ RHO_S = 1050.0
 FLUIDS = {"dry": None, "water": Fluid.preset("water"), "viscous": Fluid.preset("viscous")}
 
 
-def run(fluid_name, inertial, record, dt_factor, store):
-    size, height, d = (8, 8), 10, 0.005
+def run(fluid_name, inertial, record, dt_factor, store, d=0.005, sample_rate=100e3):
+    size, height = (8, 8), 10
     velocity = inertial * math.sqrt(PRESSURE / RHO_S) * height
-    path = os.path.join(store, f"submerged_{fluid_name}_I{inertial:g}_T{record:g}_dt{dt_factor:g}.nc")
+    tag = "" if d == 0.005 else f"_d{d:g}_fs{sample_rate:g}"
+    path = os.path.join(store, f"submerged_{fluid_name}_I{inertial:g}_T{record:g}_dt{dt_factor:g}"
+                               f"{tag}.nc")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", scenes.SmallDomainWarning)
         cell = scenes.shear_cell(diameter=d, wall_velocity=velocity, pressure=PRESSURE, size=size,
@@ -54,7 +57,7 @@ def run(fluid_name, inertial, record, dt_factor, store):
         start = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            ds = simulate(cell, duration=record, sample_rate=100e3, max_blocks=8)
+            ds = simulate(cell, duration=record, sample_rate=sample_rate, max_blocks=8)
         total = time.perf_counter() - start
         # the recording's share: the last `record` seconds at the recording step
         wall = total * record / (record + ds.attrs["record_start"])
@@ -63,7 +66,8 @@ def run(fluid_name, inertial, record, dt_factor, store):
         os.makedirs(store, exist_ok=True)
         ds.to_netcdf(path)
     steps = record / ds.attrs["dt"]
-    particles = ds.attrs["n_grains"] + ds.attrs["n_plate_particles"]
+    particles = ds.attrs["n_grains"] + ds.attrs["n_plate_particles"] + ds.attrs.get(
+        "n_top_plate_particles", 0)
     volume = ds.attrs["n_grains"] * math.pi * d**3 / 6
     density = FLUIDS[fluid_name].density if FLUIDS[fluid_name] else 0.0
     expected = PRESSURE * cell.plate_area + (RHO_S - density) * 9.81 * volume
@@ -72,7 +76,8 @@ def run(fluid_name, inertial, record, dt_factor, store):
         "fluid": fluid_name, "I": inertial, "V": velocity, "steady": ds.attrs["steady"],
         "wall_per_s": wall / record, "rate": particles * steps / wall if wall == wall else math.nan,
         "force_ratio": float(force.mean()) / expected,
-        "Lambda": float(spectra.fluctuation(force, fmin=10.0, fmax=5e3)),
+        # the 10 Hz - 5 kHz band of 5 mm grains, scaled with 1/d (fmin_for_diameter)
+        "Lambda": float(spectra.fluctuation(force, fmin=10.0 * 0.005 / d, fmax=5e3 * 0.005 / d)),
         "f_mean": float(spectra.mean_frequency(force)),
         "f_c": float(spectra.corner_frequency(force)),
         "St": ds.attrs.get("global_stokes_number", math.inf),
@@ -88,6 +93,8 @@ def main():
     parser.add_argument("--record", type=float, default=1.0, help="record length (simulated s)")
     parser.add_argument("--dt-factor", type=float, default=10.0)
     parser.add_argument("--store", default="/tmp/basalseis-bench")
+    parser.add_argument("--diameter", type=float, default=0.005, help="grain diameter (m)")
+    parser.add_argument("--sample-rate", type=float, default=100e3, help="force-plate rate (Hz)")
     args = parser.parse_args()
     print("| I | fluid | St | I_v | steady | <F_y>/(PA + W') | Lambda | f_mean (Hz) | f_c (Hz) | "
           "wall s per sim s | Mparticle-steps/s | cost / dry |")
@@ -95,7 +102,8 @@ def main():
     for inertial in args.inertial:
         dry_cost = None
         for name in args.fluids:
-            r = run(name, inertial, args.record, args.dt_factor, args.store)
+            r = run(name, inertial, args.record, args.dt_factor, args.store, args.diameter,
+                    args.sample_rate)
             if name == "dry":
                 dry_cost = r["wall_per_s"]
             ratio = r["wall_per_s"] / dry_cost if dry_cost else math.nan

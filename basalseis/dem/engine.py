@@ -497,7 +497,7 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
             _report(status, code, step0 + s, particle)
             return start, nbr, hist, rows, s
         if wet:
-            fluid_forces(x, v, radius, fixed, fparams, fcells, fext, dt)
+            fluid_forces(x, v, radius, fixed, fparams, fcells, fext, dt, fdiag)
             fdiag[D_TIME] += dt
             if (step0 + s + 1) % nsub == 0:
                 fluid_step(x, v, radius, fparams, fcells, gravity, fdiag, status)

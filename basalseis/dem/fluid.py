@@ -12,7 +12,8 @@ height y is shared between the two nearest slab centres with linear (tent)
 weights ``K(y, y_k)`` summing to one; weights that would fall outside the
 box are folded into the first or last slab.  The same weights deposit grain
 quantities on slabs and interpolate slab fields to grains (seed Eq.
-EXCHANGE), so what one phase gives, the other receives exactly.
+EXCHANGE), so what one phase gives, the other receives exactly.  The
+fluid's no-slip floor is at y = 0 whatever walls the system has.
 
 Per DEM step (:func:`fluid_forces`)
 -----------------------------------
@@ -26,6 +27,9 @@ fields interpolated at y_i::
 GID).  F_i acts on free grains; frozen plate grains feel nothing (their
 motion is prescribed) but still drag on the fluid.  The impulse
 ``dt K(y_i, y_k) F_d,i`` of every grain is added to slab k's account J_k.
+Frozen grains' impulse is also summed in ``diag[D_FIXED_*]``: it is
+momentum the plates take from the fluid (an external force on the
+grains-plus-fluid system, like the floor's viscous stress).
 
 Per fluid step (:func:`fluid_step`, every ``n_sub`` DEM steps, time T)
 ----------------------------------------------------------------------
@@ -38,8 +42,9 @@ with the viscous stress ``tau = eta_f eps_f (u_{k+1} - u_k) / h`` (no slip
 at y = 0, distance h/2; free slip at the top of the box) and the advective
 flux ``Phi = rho_f (eps_f u_y)_face u_upwind``: the seed's Eq. FLUID
 averaged over x and z, explicit in time.  Interior fluxes cancel in pairs,
-so the fluid's momentum changes by exactly minus what the grains received,
-plus the wall stress and gravity (kept in ``diag`` for checks).  Then the
+so the fluid's momentum changes by exactly minus what the grains received
+(free and frozen), plus the floor's stress and gravity (kept in ``diag``
+for checks).  Then the
 new solid fraction and solid volume flux ``q_k = sum K V v_y / nu_k`` are
 deposited, and::
 
@@ -49,9 +54,12 @@ deposited, and::
 (continuity of two incompressible phases over an impermeable floor, and
 the fluid's vertical momentum balance without inertia).
 
-Stability: the explicit fluid update needs ``T * sum_k(K beta V/eps_s) /
-(rho_f eps_f nu_k) < 1`` (the drag relaxation of the slab); the step checks
-it and stops with status 5 otherwise.
+Stability: the explicit fluid update needs the sum of the slab's drag
+relaxation ``T sum(K beta V/eps_s) / (rho_f eps_f nu_k)``, its viscous
+number ``T eta_f (eps_f,lo + eps_f,hi) / (rho_f eps_f h^2)`` (faces; the
+floor at distance h/2 counts double) and its advective Courant number
+``T |q| / (eps_f h)`` to stay below 1; the step checks it and stops with
+status 5 otherwise.
 
 Layouts
 -------
@@ -72,15 +80,22 @@ P_SIZE = 6
 (C_EPS_S, C_UX, C_UY, C_UZ, C_DPDY, C_MX, C_MZ, C_JX, C_JY, C_JZ, C_FLUX, C_COEF,
  C_EPS_F) = range(13)
 C_SIZE = 13
-# diag: wall impulse on the fluid (x, y, z) [N s], gravity impulse on the
-# fluid (x, y, z) [N s], fluid steps, time since the last fluid step [s],
-# largest stability number of the last fluid step
+# diag: floor's viscous impulse on the fluid (x, y, z) [N s], gravity
+# impulse on the fluid (x, y, z) [N s], fluid steps, time since the last
+# fluid step [s], largest stability number of the last fluid step, impulse
+# of the fixed grains (plates) on the fluid (x, y, z) [N s]
 (D_WALL_X, D_WALL_Y, D_WALL_Z, D_GRAV_X, D_GRAV_Y, D_GRAV_Z, D_STEPS, D_TIME,
- D_STABILITY) = range(9)
-D_SIZE = 9
+ D_STABILITY, D_FIXED_X, D_FIXED_Y, D_FIXED_Z) = range(12)
+D_SIZE = 12
 
+#: Fluid fraction at or below which Gidaspow's law uses Ergun's equation.
 ERGUN_LIMIT = 0.8
+#: Reynolds number above which C_D = 0.44 (seed Eq. CD).
 NEWTON_REYNOLDS = 1000.0
+#: Smallest fluid fraction a slab may take: a floor against empty pores of
+#: the particle-to-slab kernel in the frozen plates (a dense random packing
+#: leaves eps_f >= 0.36; the floor only acts on over-filled plate slabs).
+MIN_FLUID_FRACTION = 0.2
 
 
 @njit(**KERNEL)
@@ -152,12 +167,14 @@ def deposit(x, v, radius, params, cells):
 
 
 @njit(**SERIAL)
-def fluid_forces(x, v, radius, fixed, params, cells, fext, dt):
+def fluid_forces(x, v, radius, fixed, params, cells, fext, dt, diag):
     """Fluid force on every free grain into ``fext`` (N, 3) [N]; slab accounts.
 
-    ``dt`` > 0 adds each grain's drag impulse to ``cells[:, C_J*]`` [N s]
-    and its drag coefficient sum to ``cells[:, C_COEF]``; ``dt = 0`` only
-    evaluates forces.
+    ``dt`` > 0 adds each grain's drag impulse to ``cells[:, C_J*]`` [N s],
+    its time-integrated drag coefficient ``dt beta V / eps_s`` to
+    ``cells[:, C_COEF]`` [kg], and the fixed grains' impulse (the momentum
+    the plates take from the fluid, with opposite sign) to
+    ``diag[D_FIXED_*]``; ``dt = 0`` only evaluates forces.
     """
     rho = params[P_RHO]
     eta = params[P_ETA]
@@ -180,6 +197,10 @@ def fluid_forces(x, v, radius, fixed, params, cells, fext, dt):
             fext[i, 0] = 0.0
             fext[i, 1] = 0.0
             fext[i, 2] = 0.0
+            if dt > 0.0:
+                diag[D_FIXED_X] -= dt * fx
+                diag[D_FIXED_Y] -= dt * fy
+                diag[D_FIXED_Z] -= dt * fz
         else:
             dpdy = w0 * cells[k0, C_DPDY] + w1 * cells[k1, C_DPDY]
             fext[i, 0] = fx
@@ -238,11 +259,20 @@ def fluid_step(x, v, radius, params, cells, gravity, diag, status):
     h = params[P_H]
     vol = params[P_AREA] * h
     nslab = cells.shape[0]
+    eta = params[P_ETA]
     worst = 0.0
     for k in range(nslab):
-        rate = cells[k, C_COEF] / span / (rho * cells[k, C_EPS_F] * vol)
-        if rate * span > worst:
-            worst = rate * span
+        ef = cells[k, C_EPS_F]
+        # drag relaxation of the slab, plus explicit viscous diffusion through
+        # its two faces (the floor counts double: distance h/2) and advection
+        drag = cells[k, C_COEF] / (rho * ef * vol)
+        ef_lo = 2.0 * ef if k == 0 else 0.5 * (ef + cells[k - 1, C_EPS_F])
+        ef_hi = 0.0 if k == nslab - 1 else 0.5 * (ef + cells[k + 1, C_EPS_F])
+        viscous = span * eta * (ef_lo + ef_hi) / (rho * ef * h * h)
+        advective = span * abs(cells[k, C_FLUX]) / (ef * h)
+        number = drag + viscous + advective
+        if number > worst:
+            worst = number
             if worst >= 1.0 and status[0] == 0:
                 status[0] = 5
                 status[2] = k
@@ -286,7 +316,7 @@ def new_state(x, v, radius, box, density, viscosity, slab_height, n_sub, gravity
     params[P_H] = h
     params[P_AREA] = box[0] * box[2]
     params[P_NSUB] = n_sub
-    params[P_EPS_MIN] = 0.2
+    params[P_EPS_MIN] = MIN_FLUID_FRACTION
     cells = np.zeros((nslab, C_SIZE))
     deposit(x, v, radius, params, cells)
     cells[:, C_DPDY] = density * gravity[1]

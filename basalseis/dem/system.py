@@ -21,8 +21,6 @@ DEFAULT_SKIN = 0.1
 #: (measured: a 1 000-particle bed ran at 6.3e6 particle-steps/s on one thread
 #: and 4.4e6 on two).
 PARALLEL_MIN_PARTICLES = 5000
-#: Floor of a fluid slab's fluid fraction (see :mod:`basalseis.dem.fluid`).
-MIN_FLUID_FRACTION = 0.2
 
 
 def _vector3(name, value):
@@ -545,7 +543,6 @@ class System:
         params, cells, diag = fluid_kernels.new_state(
             self._x, self._v, self._radius, self.box, fluid.density, fluid.viscosity,
             fluid.cell_size * d, 1, self._gravity)
-        params[fluid_kernels.P_EPS_MIN] = MIN_FLUID_FRACTION
         self.fluid = fluid
         self._fluid_params, self._fluid_cells, self._fluid_diag = params, cells, diag
         self._fext = np.zeros((self.n_particles, 3))
@@ -592,8 +589,14 @@ class System:
         """Momentum of the fluid along x and z (3,) [kg m s^-1] (y: 0, quasi-static).
 
         Includes what the grains took from the fluid since the last fluid
-        step (the slabs' pending accounts), so that with
-        :meth:`momentum` it obeys the momentum balance at every step.
+        step (the slabs' pending accounts).  Then, step by step, the change
+        of this plus the grains' momentum at the next half step (``m v +
+        dt/2 F_fluid``: velocity Verlet applies each step's fluid force in
+        two half kicks, the fluid books it once) equals the external
+        impulses: :attr:`fluid_wall_impulse`, :attr:`fluid_plate_impulse`,
+        gravity and the contact forces of fixed grains and walls.  A state
+        change that re-evaluates forces (setting positions or velocities)
+        adds an unbooked dt/2 F_fluid.
         """
         if self.fluid is None:
             return np.zeros(3)
@@ -608,6 +611,18 @@ class System:
         fk = fluid_kernels
         d = self._fluid_diag
         return np.array([d[fk.D_WALL_X], d[fk.D_WALL_Y], d[fk.D_WALL_Z]])
+
+    @property
+    def fluid_plate_impulse(self):
+        """Impulse of the fixed grains (plates) on the fluid since it was set (3,) [N s].
+
+        Minus the drag the fluid exerted on them: momentum the plates take out
+        of the fluid, which with :attr:`fluid_wall_impulse` and gravity closes
+        the fluid's momentum budget.
+        """
+        fk = fluid_kernels
+        d = self._fluid_diag
+        return np.array([d[fk.D_FIXED_X], d[fk.D_FIXED_Y], d[fk.D_FIXED_Z]])
 
     @property
     def top_plate(self):
@@ -672,6 +687,7 @@ class System:
 
     def set_state(self, state):
         """Restore a state from :meth:`get_state` into a system built the same way."""
+        self._check_fluid_state(state)
         for name in self._STATE_ARRAYS:
             if name in state:  # fluid arrays are absent from older checkpoints
                 setattr(self, name, np.array(state[name]))
@@ -693,6 +709,30 @@ class System:
         self._on_plate = np.zeros(n, np.bool_)
         self._on_plate[self._plate_idx] = True
         self._dirty = False
+
+    def _check_fluid_state(self, state):
+        """A wet state needs this system's fluid, a dry one no fluid."""
+        fk = fluid_kernels
+        wet = "_fext" in state and np.asarray(state["_fext"]).shape[0] > 0
+        if wet and self.fluid is None:
+            raise ValueError("the state holds a fluid but this system is dry: call set_fluid "
+                             "with the run's Fluid before set_state")
+        if not wet and self.fluid is not None:
+            raise ValueError("the state is dry but this system has a fluid: a dry run cannot "
+                             "be resumed submerged (call set_fluid(None) or start afresh)")
+        if wet:
+            params = np.asarray(state["_fluid_params"])
+            mine = self._fluid_params
+            same = all(math.isclose(params[k], mine[k], rel_tol=1e-12)
+                       for k in (fk.P_RHO, fk.P_ETA, fk.P_H))
+            cells = np.asarray(state["_fluid_cells"])
+            if not same or cells.shape != self._fluid_cells.shape \
+                    or np.asarray(state["_fext"]).shape[0] != len(state["_x"]):
+                raise ValueError(
+                    f"the state's fluid (density {params[fk.P_RHO]:g} kg/m^3, viscosity "
+                    f"{params[fk.P_ETA]:g} Pa s, {cells.shape[0]} slabs) differs from this "
+                    f"system's ({mine[fk.P_RHO]:g} kg/m^3, {mine[fk.P_ETA]:g} Pa s, "
+                    f"{self._fluid_cells.shape[0]} slabs)")
 
     def kinetic_energy(self):
         """Translational plus rotational kinetic energy of free particles [J]."""
@@ -805,7 +845,8 @@ class System:
             if self._fext.shape[0] != n:
                 raise ValueError("particles were added after the fluid: call set_fluid again")
             fluid_kernels.fluid_forces(self._x, self._v, self._radius, self._fixed,
-                                       self._fluid_params, self._fluid_cells, self._fext, 0.0)
+                                       self._fluid_params, self._fluid_cells, self._fext, 0.0,
+                                       self._fluid_diag)
         self._wall_force = self._wall_fbuf.sum(axis=0)
         if len(self._rigid_idx):
             self._rigid[10:12] = self._f[self._rigid_idx, :2].sum(axis=0)
