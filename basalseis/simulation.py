@@ -285,8 +285,10 @@ def _fluid_attrs(scene, sim):
                                           scene.material.density)
     for key in ("stokes_number", "viscous_number", "modified_inertial_number"):
         out[f"global_{key}"] = float(numbers[key])
-    # N_Bag with the seed's Phi ~ 0.6 of the packed bed (Phi / (1 - Phi) St)
+    # N_Bag with the seed's Phi ~ 0.6 of the packed bed (Phi / (1 - Phi) St);
+    # basalseis.rheology gives it with the bed's measured Phi
     out["global_bagnold_number"] = float(0.6 / 0.4 * numbers["stokes_number"])
+    out["global_bagnold_solid_fraction"] = 0.6
     return out
 
 
@@ -451,6 +453,14 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
         height and velocity; attributes with every scene, material and
         numerical parameter, ``plate_area`` [m^2] and the wall friction
         ``mu_w`` (Eq. MU_W) and wall granular temperatures (Eq. WALLGT).
+        Submerged runs (``scene.fluid``) also carry ``fluid_*`` attributes
+        (density, viscosity, slab size, fluid step, sub-steps), the seed's
+        numbers at the global shear rate V/H (``global_stokes_number``,
+        ``global_viscous_number``, ``global_modified_inertial_number`` with
+        alpha = 1, ``global_bagnold_number`` with Phi = 0.6) and the fluid's
+        profiles at the end of the record, ``fluid_velocity``,
+        ``fluid_solid_fraction`` and ``fluid_pressure_gradient`` (dim
+        ``fluid_y``).
         With ``rheology``, also the snapshots ``cg_*`` (dims ``cg_time``,
         ``y``, ``component``, ``component_j``, ``force_bin``) and the
         settings as ``cg_*`` attributes, for :func:`basalseis.rheology`.
