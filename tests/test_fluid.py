@@ -304,13 +304,10 @@ def _resting_bed(fluid):
 def test_bed_at_rest_carries_its_buoyant_weight():
     """Plate normal force of a bed at rest = sum (m - rho_f V) g within 1 %:
     Eq. FD's -V dP/dy with the hydrostatic gradient lifts each grain by
-    rho_f V g (here 95 % of its weight: rho_f / rho_p = 0.952).  The dry bed
-    carries m g within 1 % as well (the reference of the drop)."""
-    cell, sim, info, dry = _resting_bed(None)
-    grains = len(info["grains"])
-    volume = grains * math.pi * cell.diameter**3 / 6
-    assert dry == pytest.approx(grains * cell.material.mass * 9.81, rel=0.01)
-    _, sim, _, wet = _resting_bed(WATER)
+    rho_f V g (here 95 % of its weight: rho_f / rho_p = 0.952).  (The dry bed's
+    m g on the plate is tests/test_system.py's.)  Measured: 3e-6."""
+    cell, sim, info, wet = _resting_bed(WATER)
+    volume = len(info["grains"]) * math.pi * cell.diameter**3 / 6
     assert wet == pytest.approx(buoyant_weight(volume, RHO_P, WATER), rel=0.01)
     # the fluid's push on the grains is their buoyancy (plus a vanishing drag)
     lift = sim.fluid_forces[info["grains"], 1].sum()

@@ -11,7 +11,8 @@
 #
 # Run with `python tutorials/06_submerged_shear_cell.py [--quick]`. The full run
 # (dry and water cells, 0.2 s records after up to three strain units) takes a few
-# minutes on one core; `--quick` records 10 ms of each, in about a minute.
+# minutes on one core; `--quick` records 10 ms of each, with softer contacts, in
+# about 20 s.
 
 # %%
 import argparse
@@ -70,12 +71,15 @@ print(f"after 1 s: {-sim.velocities[0, 1] * 100:.3f} cm/s; Schiller-Naumann term
 # %%
 velocity = 4.0 if args.quick else 1.38     # m/s: global I = 0.29 or 0.1
 duration, blocks = (0.01, 1) if args.quick else (0.2, 3)
+# --quick (the tests) also softens the contacts tenfold, k_n = 1e5 N/m, for a
+# three times longer time step: the grains are still rigid, k_n / (P d) = 1e4
+material = basalseis.Material(d, rho_s, kn=1e5) if args.quick else None
 runs = {}
 for name, fluid in (("dry", None), ("water", water)):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")   # small cell; steady-state test may not pass
         cell = scenes.shear_cell(size=(8, 8), height=10, wall_velocity=velocity, seed=0,
-                                 dt_factor=10, fluid=fluid)
+                                 dt_factor=10, material=material, fluid=fluid)
         runs[name] = basalseis.simulate(cell, duration=duration, max_blocks=blocks)
     ds = runs[name]
     volume = ds.attrs["n_grains"] * math.pi * d**3 / 6
