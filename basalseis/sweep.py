@@ -35,7 +35,9 @@ system).  Because a LocalCluster starts worker processes, a script that calls
 A run id reads ``shear_cell-v2-p2000-s0-3f9a0c1b7e``: the kind, wall velocity
 [m/s] and pressure [Pa] (a chute: ``a`` and its angle [degrees]) and seed,
 then the first 10 hex digits of the SHA-256 of the scene's parameters (its
-``to_dict()``, the material's included), ``duration``, ``sample_rate`` and the
+``to_dict()``, the material's included; a dry shear cell's ``fluid: None`` is
+left out, so dry runs keep the ids they had before scenes could hold a
+fluid), ``duration``, ``sample_rate`` and the
 simulate options that change the record (``sampling``, ``steady_tolerance``,
 ``max_blocks``, ``rheology``, ...; simulate's defaults filled in, integers
 hashed as floats).  ``chunk_duration`` and the basalseis version are not part of
@@ -167,7 +169,10 @@ def _digest(document):
 
 
 def _id(scene, duration, sample_rate, record):
-    document = {"scene": scene.to_dict(), "duration": duration, "sample_rate": sample_rate,
+    params = scene.to_dict()
+    if params.get("fluid", 0) is None:
+        del params["fluid"]  # dry: the id it had before scenes could hold a fluid
+    document = {"scene": params, "duration": duration, "sample_rate": sample_rate,
                 "options": record}
     return f"{_prefix(scene)}-{_digest(document)}"
 

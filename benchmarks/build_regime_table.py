@@ -53,13 +53,13 @@ def cost(scene, duration, sample_rate, max_blocks):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("sweep", nargs="?", default=str(ROOT / "scenes/sweeps/regime_table.toml"),
-                        help="sweep file (TOML)")
+    parser.add_argument("sweep", nargs="*", default=[str(ROOT / "scenes/sweeps/regime_table.toml")],
+                        help="sweep files (TOML); the table holds the runs of all of them")
     parser.add_argument("--out", default=str(ROOT / "basalseis/data/regime_table.nc"), help="table (netCDF)")
     parser.add_argument("--figure", default=str(ROOT / "docs/phase_space.png"), help="phase-space figure (PNG)")
     parser.add_argument("--scheduler", help="dask scheduler address (default: a LocalCluster here)")
     parser.add_argument("--workers", type=int, default=None, help="LocalCluster workers (default: one per core)")
-    parser.add_argument("--holdout", help="sweep file of runs not in the table, for the round trip")
+    parser.add_argument("--holdout", nargs="+", help="sweep files of runs not in the table, for the round trip")
     parser.add_argument("--dry-run", action="store_true", help="list the runs and their cost, run nothing")
     parser.add_argument("--include-unsteady", action="store_true",
                         help="keep runs that did not pass the stationarity test within max_blocks")
@@ -70,28 +70,33 @@ def main():
     from basalseis import sweep as sweeps
 
     warnings.simplefilter("ignore", scenes.SmallDomainWarning)
-    settings = sweeps.read_sweep(args.sweep)
-    store, cells = settings.pop("store"), settings.pop("scenes")
-    duration, rate = settings.get("duration", 1.0), settings.get("sample_rate", 100e3)
-    max_blocks = settings.get("max_blocks", 20)
+    plans = []
     total = [0.0, 0.0]
-    print(f"{len(cells)} runs from {args.sweep} into {store}")
-    for cell in cells:
-        simulated, wall = cost(cell, duration, rate, max_blocks)
-        total = [t + w for t, w in zip(total, wall)]
-        record = {k: v for k, v in settings.items() if k not in ("duration", "sample_rate", "retries")}
-        print(f"  {sweeps.run_id(cell, duration, rate, **record)}: {simulated[0]:.2f} to {simulated[1]:.2f} s simulated, "
-              f"{wall[0] / 3600:.2f} to {wall[1] / 3600:.2f} core-hours")
+    for path in args.sweep:
+        settings = sweeps.read_sweep(path)
+        store, cells = settings.pop("store"), settings.pop("scenes")
+        duration, rate = settings.get("duration", 1.0), settings.get("sample_rate", 100e3)
+        max_blocks = settings.get("max_blocks", 20)
+        print(f"{len(cells)} runs from {path} into {store}")
+        for cell in cells:
+            simulated, wall = cost(cell, duration, rate, max_blocks)
+            total = [t + w for t, w in zip(total, wall)]
+            record = {k: v for k, v in settings.items() if k not in ("duration", "sample_rate", "retries")}
+            print(f"  {sweeps.run_id(cell, duration, rate, **record)}: {simulated[0]:.2f} to "
+                  f"{simulated[1]:.2f} s simulated, {wall[0] / 3600:.2f} to {wall[1] / 3600:.2f} core-hours")
+        plans.append((path, store, cells, settings, duration, rate))
     workers = os.cpu_count() or 1
     print(f"total {total[0] / 3600:.1f} to {total[1] / 3600:.1f} core-hours "
           f"({total[0] / 3600 / workers:.1f} to {total[1] / 3600 / workers:.1f} h on {workers} cores)")
     if args.dry_run:
         return
     start = time.perf_counter()
-    sweeps.sweep(cells, store, client=args.scheduler, n_workers=args.workers, errors="warn", **settings)
-    table = regime_table.build_table(store, include_unsteady=args.include_unsteady,
-                                     source=f"{os.path.relpath(args.sweep, ROOT)} "
-                                            f"({len(cells)} runs of {duration:g} s at {rate:g} Hz)")
+    runs, sources = {}, []
+    for path, store, cells, settings, duration, rate in plans:
+        sweeps.sweep(cells, store, client=args.scheduler, n_workers=args.workers, errors="warn", **settings)
+        runs.update(sweeps.open_runs(store))
+        sources.append(f"{os.path.relpath(path, ROOT)} ({len(cells)} runs of {duration:g} s at {rate:g} Hz)")
+    table = regime_table.build_table(runs, include_unsteady=args.include_unsteady, source="; ".join(sources))
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     table.to_netcdf(args.out)
     print(f"{table.sizes['run']} rows -> {args.out} ({(time.perf_counter() - start) / 3600:.2f} h)")
@@ -102,11 +107,13 @@ def main():
     basalseis.plot.phase_space_table(table).savefig(args.figure, dpi=120)
     print(f"figure -> {args.figure}")
     if args.holdout:
-        held = sweeps.read_sweep(args.holdout)
-        sweeps.sweep(held.pop("scenes"), held["store"], client=args.scheduler, n_workers=args.workers,
-                     errors="warn",
-                     **{k: v for k, v in held.items() if k != "store"})
-        check = regime_table.build_table(held["store"], include_unsteady=args.include_unsteady)
+        held_runs = {}
+        for path in args.holdout:
+            held = sweeps.read_sweep(path)
+            sweeps.sweep(held.pop("scenes"), held["store"], client=args.scheduler, n_workers=args.workers,
+                         errors="warn", **{k: v for k, v in held.items() if k != "store"})
+            held_runs.update(sweeps.open_runs(held["store"]))
+        check = regime_table.build_table(held_runs, include_unsteady=args.include_unsteady)
         estimate = basalseis.infer_regime(check["fluctuation"].values, check["mean_frequency"].values,
                                           diameter=check["diameter"].values, kn=check["kn"].values,
                                           density=check["density"].values, table=table)
