@@ -447,3 +447,28 @@ def test_state_of_another_fluid_is_refused():
     with pytest.raises(ValueError, match="differs"):
         system(VISCOUS).set_state(wet)
     system(WATER).set_state(wet)
+
+
+@pytest.mark.slow
+def test_viscous_liquid_damps_the_force_of_small_grains():
+    """The seed's trend (Fig. F_TIME c): at St < 1 the interstitial liquid damps
+    the basal-force fluctuations.  Two 0.5 mm cells at global I = 0.01 (8 d x 8 d
+    x 10 d, dt = t_col/10, at most two strain units), dry and in the 1e-2 Pa s
+    liquid (St = 0.73), 20 ms at 1 MHz.  The power of F_y/<F_y> between 1 and
+    30 kHz, where the dry force has its corner, must drop by at least 1.5x
+    (measured 2.5-3.5x with 0.1 s records, benchmarks/submerged_cells.py; a
+    20 ms record and another stationarity history scatter the band power by
+    tens of per cent, hence the margin).  About 5 minutes."""
+    from basalseis import spectra
+
+    power = {}
+    for name, fluid in (("dry", None), ("viscous", VISCOUS)):
+        cell = shear_cell(diameter=0.0005, size=(8, 8), height=10, wall_velocity=0.138,
+                          dt_factor=10, seed=0, fluid=fluid)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ds = basalseis.simulate(cell, duration=0.02, sample_rate=1e6, max_blocks=2)
+        f, p = spectra.psd(ds["force_y"], method="welch", segment_duration=0.005)
+        band = (f >= 1e3) & (f < 3e4)
+        power[name] = p[band].sum() / float(ds["force_y"].mean()) ** 2
+    assert power["viscous"] < power["dry"] / 1.5
