@@ -102,7 +102,7 @@ def _demo(args):
     i_cg, i_err = float(rh["inertial_number"]), float(rh["inertial_number_stderr"])
     ds.attrs["inertial_number"] = i_cg  # so that the upscaling can check its assumption
     print(f"    {ds.sizes['time']} samples after {ds.attrs['steady_blocks']} strain unit(s) "
-          f"({'steady' if ds.attrs['steady'] else 'not steady by the 5 % test'}), "
+          f"({'steady' if ds.attrs['steady'] else 'not steady by the stationarity test'}), "
           f"{time.perf_counter() - t0:.0f} s wall")
     _notes(caught)
     print(f"    plate: <F_y> = {float(ds['force_y'].mean()):.4g} N on {ds.attrs['plate_area']:.3g} m^2 "

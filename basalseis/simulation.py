@@ -12,16 +12,52 @@ Steps (seed: Simulation Setup, Wall Analyses):
    with ``pressure`` and sheared at ``wall_velocity``; a chute is tilted to
    ``destabilise_angle`` for one block and then held at ``angle``.
 2. **Steady state first.** The scene runs in blocks (shear cell: one unit of
-   shear strain, ``H / V``; chute: ``sqrt(H / g)``).  It is *stationary* when,
-   between two consecutive blocks, the block means of the monitored
-   quantities change by less than ``steady_tolerance`` of their scale: the
-   plate's shear force F_x and normal force F_y (scale: the mean F_y) and
-   the mean streamwise grain velocity (chute; scale: its own mean plus
-   sqrt(g d)); the top plate's height (shear cell) must change by less than
-   ``HEIGHT_TOLERANCE`` = 0.01 d, so that a bed still creeping is not taken
-   for steady.
-   After ``max_blocks`` blocks without passing, a ``SteadyStateWarning`` is
-   issued and recording starts anyway (``ds.attrs["steady"] = 0``).
+   shear strain, ``H / V``; chute: ``sqrt(H / g)``), each measured in
+   ``STEADY_SUB_BLOCKS`` = 10 sub-blocks (:func:`_monitor`): the plate's
+   shear force F_x and normal force F_y averaged over every time step
+   (``System.record``), and the top plate's height (shear cell) or the
+   grains' mean streamwise velocity (chute) averaged over 10 instants per
+   sub-block.  Measuring only reads the state.  Two consecutive blocks are
+   *stationary* (:func:`_is_steady`) when
+
+   * for each quantity the difference of the two block means is at most
+     ``max(floor, STEADY_SIGMAS * s)``, ``STEADY_SIGMAS`` = 2.5, where ``s``
+     is the standard error of that difference estimated from the sub-block
+     means: the smaller of the two blocks' sample variances (so that a
+     transient in one block, such as the top plate landing, does not widen
+     the test), widened by ``(1 + r) / (1 - r)`` for the pooled lag-1
+     autocorrelation r of the sub-block means (corrected for the bias of
+     removing the mean, clipped to [0, 0.5]).  F_y is held by the top
+     plate's force balance and its sub-block means anticorrelate, so its
+     standard error is overestimated: its test is loose (~10 % in an 8 d
+     cell at I ~ 0.15).  The floors are what counts as negligible whatever
+     the noise: ``steady_tolerance`` (default 5 %) of the mean F_y for both
+     forces, ``HEIGHT_TOLERANCE`` = 0.01 d for the height, and
+     ``steady_tolerance`` of (|mean velocity| + sqrt(g d)) for the chute's
+     velocity;
+   * and the newer block's own least-squares trend of the height (chute:
+     velocity) over the block is at most ``max(floor, STEADY_SIGMAS * its
+     standard error)``, so that a bed creeping faster than its noise is not
+     taken for steady.
+
+   Before the noise term, the test compared 20 instantaneous samples per
+   block with the 5 % floors alone; an 8 d cell's plate force fluctuates by
+   20-50 % from instant to instant and its block-mean height by 0.02-0.04 d,
+   so small cells passed late and by chance.  The test is honest about its
+   reach: the standard errors come from within the blocks, so changes slower
+   than a block, or a transition that sets in later, are not seen.  An 8 d x
+   8 d x 10 d cell (5 mm grains, 2000 Pa) passes after 3 blocks at I ~ 0.015
+   and after 3-8 at I ~ 0.15 (the old test: 14-15, and 6, 8 or not within
+   20), but such a small monodisperse bed then crystallises: it compacts by
+   0.6-0.8 d over its first 25-30 strain units, most of it after the test
+   has passed.  What the last comparison saw is stored as attributes:
+   ``steady_quantities``, ``steady_difference``, ``steady_stderr``,
+   ``steady_limit`` (per quantity, SI units), ``steady_trend``,
+   ``steady_trend_stderr``, ``steady_trend_limit`` (per block),
+   ``steady_tolerance``, ``steady_sigmas``, ``steady_sub_blocks``, and the
+   number of blocks, ``steady_blocks``. After ``max_blocks`` blocks without
+   passing, a ``SteadyStateWarning`` naming what failed is issued and
+   recording starts anyway (``ds.attrs["steady"] = 0``).
 3. **Recording.** The time step is shortened to fit a whole number of steps
    into each sample interval: ``dt = 1 / (sample_rate * n)`` with
    ``n = ceil(dt_factor / (sample_rate * t_col))``, so ``dt <= t_col /
@@ -80,36 +116,103 @@ def _block_duration(scene, sim):
     return math.sqrt(scene.height * d / 9.81)
 
 
-def _monitor(scene, sim, info, duration, n_points=20):
-    """Means over a block of the quantities the stationarity test watches."""
-    steps = max(1, int(round(duration / sim.dt / n_points)))
-    rows = []
-    for _ in range(n_points):
-        sim.run(steps=steps)
-        fx, fy, _ = sim.plate_force
-        row = [fx, -fy]
-        if isinstance(scene, ShearCell):
-            row.append(sim.top_plate["height"])
-        else:
-            row.append(sim.velocities[info["grains"], 0].mean())
-        rows.append(row)
-    return np.mean(rows, axis=0)
-
-
-#: Largest change of the top plate's block-mean height for a steady shear cell [d].
+#: Sub-blocks per stationarity block: their means give the block mean's standard error.
+STEADY_SUB_BLOCKS = 10
+#: Force-plate samples per sub-block (the forces are exact means over every time step).
+STEADY_SUB_SAMPLES = 10
+#: A change or trend counts as significant beyond this many standard errors.
+STEADY_SIGMAS = 2.5
+#: Largest change (and trend over a block) of the top plate's height taken as
+#: negligible whatever the noise [d].
 HEIGHT_TOLERANCE = 0.01
+#: Cap on the lag-1 autocorrelation of sub-block means used to widen the errors.
+_STEADY_MAX_RHO = 0.5
 
 
-def _is_steady(scene, prev, cur, tolerance):
-    force_scale = max(abs(cur[1]), 1e-300)
-    if abs(cur[0] - prev[0]) > tolerance * force_scale:
-        return False
-    if abs(cur[1] - prev[1]) > tolerance * force_scale:
-        return False
+def _monitor(scene, sim, info, duration):
+    """Sub-block means over a block of the quantities the stationarity test watches.
+
+    Returns an array (STEADY_SUB_BLOCKS, 3): the plate's shear force F_x and
+    normal force F_y (into the plate) [N], averaged over every time step with
+    :meth:`System.record`, and the top plate's height [m] (shear cell) or the
+    grains' mean streamwise velocity [m/s] (chute), averaged over the sample
+    instants.  Recording only reads the state: the block runs the same steps
+    as ``sim.run`` would (only the steps ending on a sample instant are not
+    fused with the next kick, which changes the last bits, not the physics),
+    and the same calls give the same bits for a given seed and thread count.
+    """
+    n_samples = STEADY_SUB_BLOCKS * STEADY_SUB_SAMPLES
+    n_per = max(1, int(round(duration / sim.dt / n_samples)))
     if isinstance(scene, ShearCell):
-        return abs(cur[2] - prev[2]) <= HEIGHT_TOLERANCE * scene.diameter
-    scale = abs(cur[2]) + math.sqrt(9.81 * scene.diameter)
-    return abs(cur[2] - prev[2]) <= tolerance * scale
+        rec = sim.record(n_samples, n_per)
+        force = rec["mean"].sum(axis=1)
+        third = rec["top"][:, 0]
+    else:
+        grains = info["grains"]
+        force, third = np.zeros((n_samples, 3)), np.zeros(n_samples)
+        for k in range(n_samples):
+            force[k] = sim.record(1, n_per)["mean"].sum(axis=1)[0]
+            third[k] = sim.velocities[grains, 0].mean()
+    rows = np.column_stack([force[:, 0], -force[:, 1], third])
+    return rows.reshape(STEADY_SUB_BLOCKS, STEADY_SUB_SAMPLES, 3).mean(axis=1)
+
+
+def _lag1(*residuals):
+    """Pooled lag-1 autocorrelation of mean-removed series of equal length n.
+
+    Corrected for the bias of removing the mean, E[r] ~ rho - (1 + 3 rho) / n
+    (Kendall), and clipped to [0, _STEADY_MAX_RHO].
+    """
+    n = len(residuals[0])
+    num = sum(float(np.sum(r[1:] * r[:-1])) for r in residuals)
+    den = sum(float(np.sum(r * r)) for r in residuals)
+    rho = num / den if den > 0 else 0.0
+    rho = (n * rho + 1.0) / (n - 3.0)
+    return min(max(rho, 0.0), _STEADY_MAX_RHO)
+
+
+def _steady_quantities(scene):
+    third = "top_plate_height" if isinstance(scene, ShearCell) else "grain_velocity_x"
+    return ("force_x", "force_y", third)
+
+
+def _is_steady(scene, prev, cur, tolerance, sigmas=STEADY_SIGMAS):
+    """The stationarity test (module doc, step 2) on two consecutive blocks.
+
+    ``prev`` and ``cur`` are :func:`_monitor` sub-block means (m, 3).  Returns
+    ``(steady, diagnostics)``; the diagnostics (SI units, per block) are what
+    ``simulate`` stores as ``steady_*`` attributes.
+    """
+    prev, cur = np.asarray(prev, float), np.asarray(cur, float)
+    m = cur.shape[0]
+    force_scale = max(abs(float(cur[:, 1].mean())), 1e-300)
+    if isinstance(scene, ShearCell):
+        third_floor = HEIGHT_TOLERANCE * scene.diameter
+    else:
+        third_floor = tolerance * (abs(float(cur[:, 2].mean())) + math.sqrt(9.81 * scene.diameter))
+    floors = np.array([tolerance * force_scale, tolerance * force_scale, third_floor])
+    diff = cur.mean(axis=0) - prev.mean(axis=0)
+    stderr = np.zeros(3)
+    for j in range(3):
+        ra, rc = prev[:, j] - prev[:, j].mean(), cur[:, j] - cur[:, j].mean()
+        rho = _lag1(ra, rc)
+        # the quieter block's scatter: a transient in either block does not widen the test
+        var = min(float(np.sum(ra * ra)), float(np.sum(rc * rc))) / (m - 1)
+        stderr[j] = math.sqrt(2.0 * (1.0 + rho) / (1.0 - rho) * var / m)
+    limit = np.maximum(floors, sigmas * stderr)
+    # the current block's own linear trend of the height (chute: velocity), per block
+    t = (np.arange(m) + 0.5) / m
+    tc = t - t.mean()
+    y = cur[:, 2]
+    trend = float(np.sum(tc * (y - y.mean())) / np.sum(tc * tc))
+    resid = y - y.mean() - trend * tc
+    rho = _lag1(resid)
+    trend_se = math.sqrt((1.0 + rho) / (1.0 - rho) * float(np.sum(resid * resid)) / (m - 2)
+                         / float(np.sum(tc * tc)))
+    trend_limit = max(third_floor, sigmas * trend_se)
+    steady = bool(np.all(np.abs(diff) <= limit) and abs(trend) <= trend_limit)
+    return steady, {"difference": diff, "stderr": stderr, "limit": limit, "trend": trend,
+                    "trend_stderr": trend_se, "trend_limit": trend_limit}
 
 
 def _settle(scene, sim, info, max_time=0.5):
@@ -134,7 +237,7 @@ def prepare(scene, progress=False, steady_tolerance=0.05, max_blocks=20):
     sim, info
         The system and a dict with the particle groups and the steady-state
         diagnostics (``steady``, ``blocks``, ``block_duration``,
-        ``prepare_time``).
+        ``prepare_time``, and ``steady_test``: the ``steady_*`` attributes).
     """
     sim, info = build(scene)
     _settle(scene, sim, info)
@@ -157,23 +260,56 @@ def prepare(scene, progress=False, steady_tolerance=0.05, max_blocks=20):
     block = _block_duration(scene, sim)
     bar = _progress(max_blocks * block, "steady state", progress)
     prev = _monitor(scene, sim, info, block)
-    steady, blocks = False, 1
+    steady, blocks, seen = False, 1, None
+    if bar is not None:
+        bar.update(block)
     while blocks < max_blocks:
         cur = _monitor(scene, sim, info, block)
         blocks += 1
         if bar is not None:
             bar.update(block)
-        if _is_steady(scene, prev, cur, steady_tolerance):
-            steady = True
+        steady, seen = _is_steady(scene, prev, cur, steady_tolerance)
+        if steady:
             break
         prev = cur
     if bar is not None:
         bar.close()
     if not steady:
+        if seen is None:
+            why = "a single block, nothing to compare"
+        else:
+            names = _steady_quantities(scene)
+            over = [f"{n} changed by {d:.3g} (limit {lim:.3g})" for n, d, lim in
+                    zip(names, seen["difference"], seen["limit"]) if abs(d) > lim]
+            if abs(seen["trend"]) > seen["trend_limit"]:
+                over.append(f"{names[2]} trend {seen['trend']:.3g} per block "
+                            f"(limit {seen['trend_limit']:.3g})")
+            why = "last block: " + "; ".join(over)
         warnings.warn(f"no steady state after {blocks} blocks of {block:.3g} s (tolerance "
-                      f"{steady_tolerance}); recording anyway", SteadyStateWarning, stacklevel=3)
+                      f"{steady_tolerance}, {STEADY_SIGMAS} standard errors; {why}); recording "
+                      f"anyway", SteadyStateWarning, stacklevel=3)
     info.update(steady=int(steady), blocks=blocks, block_duration=block, prepare_time=sim.time)
+    info["steady_test"] = _steady_attrs(scene, seen, steady_tolerance)
     return sim, info
+
+
+def _steady_attrs(scene, seen, tolerance):
+    """What the stationarity test saw in its last comparison, as dataset attributes."""
+    nan3 = np.full(3, np.nan)
+    seen = seen or {"difference": nan3, "stderr": nan3, "limit": nan3, "trend": np.nan,
+                    "trend_stderr": np.nan, "trend_limit": np.nan}
+    return {
+        "steady_tolerance": float(tolerance),
+        "steady_sigmas": float(STEADY_SIGMAS),
+        "steady_sub_blocks": int(STEADY_SUB_BLOCKS),
+        "steady_quantities": " ".join(_steady_quantities(scene)),
+        "steady_difference": np.asarray(seen["difference"], float),
+        "steady_stderr": np.asarray(seen["stderr"], float),
+        "steady_limit": np.asarray(seen["limit"], float),
+        "steady_trend": float(seen["trend"]),
+        "steady_trend_stderr": float(seen["trend_stderr"]),
+        "steady_trend_limit": float(seen["trend_limit"]),
+    }
 
 
 def steps_per_sample(scene, sample_rate):
@@ -260,6 +396,7 @@ def _attrs(scene, sim, info, sample_rate, n_per, sampling):
         "n_top_plate_particles": int(0 if info.get("top") is None else len(info["top"])),
         "steady": int(info["steady"]),
         "steady_blocks": int(info["blocks"]),
+        **info.get("steady_test", {}),  # absent on resume: the file keeps the first run's
         "block_duration": float(info["block_duration"]),
         "record_start": float(info["prepare_time"]),
         "Conventions": "CF-1.8",
@@ -431,9 +568,16 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
         Simulated time per appended chunk and checkpoint [s]; default
         ``min(duration, max(duration / 20, 1000 / sample_rate))``.
     steady_tolerance : float
-        Relative tolerance of the stationarity test (see module doc).
+        Relative floor of the stationarity test (module doc, step 2): two
+        consecutive blocks agree when each monitored quantity changes by at
+        most the larger of this fraction of its scale and 2.5 standard
+        errors of the change, and the height (chute: velocity) shows no
+        significant trend over the newer block.  What the test saw is
+        stored as ``steady_*`` attributes.
     max_blocks : int
-        Block limit of the stationarity test.
+        Block limit of the stationarity test (blocks counted from the first
+        one measured, so at least 2 for a comparison); when it is reached a
+        ``SteadyStateWarning`` is issued and ``attrs["steady"]`` is 0.
     rheology : bool, dict or basalseis.rheology.CoarseGraining
         Coarse-grain the flow during the recording (module doc, step 5):
         ``True`` with the default settings, or the settings (a dict of

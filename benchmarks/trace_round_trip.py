@@ -22,7 +22,9 @@ Run (after building the held-out stores with benchmarks/build_regime_table.py):
     NUMBA_NUM_THREADS=1 python benchmarks/trace_round_trip.py [STORE ...]
         [--table FILE] [--footprint 4.0] [--near 1.0]
 
-No DEM runs here; each row takes a second or two.  No assertions: a measurement.
+No DEM runs here; each row takes a second or two.  A station that would get
+fewer than 32 samples of a record is skipped (the 0.5 mm runs' 20 ms records
+give 5 samples at 250 Hz).  No assertions: a measurement.
 """
 import argparse
 import warnings
@@ -66,6 +68,11 @@ def main():
                 warnings.simplefilter("ignore", UncorrelatedForcingWarning)
                 field = field_force(ds, args.footprint, seed=0)
                 for name, distance, rate, band in stations:
+                    samples = int(field.sizes["time"] * rate / float(ds.attrs["sample_rate"]))
+                    if samples < 32:
+                        print(f"| {rid} | {d * 1e3:g} | {true_i:.3g} | {name} ({distance:g} m, "
+                              f"{rate:g} Hz) | - | - | - | - | record too short: {samples} samples |")
+                        continue
                     green = RayleighGreen(distance=distance)
                     resp = instrument_response("geophone-5hz", digitizer_gain=4e5, sampling_rate=rate)
                     st = synthesize(field, None, green, response=resp, output="COUNTS", sampling_rate=rate)

@@ -6,7 +6,9 @@ import pytest
 
 import basalseis
 from basalseis.scenes import SmallDomainWarning, build, inclined_chute, shear_cell
-from basalseis.simulation import simulate, steps_per_sample
+from basalseis.simulation import (HEIGHT_TOLERANCE, STEADY_SIGMAS, STEADY_SUB_BLOCKS,
+                                  SteadyStateWarning, _is_steady, _monitor, simulate,
+                                  steps_per_sample)
 
 warnings.filterwarnings("ignore", category=SmallDomainWarning)
 
@@ -83,14 +85,113 @@ def test_steady_shear_cell_force_balance(small_run):
     assert float(ds["top_plate_velocity_y"].std()) < 0.05 * cell.wall_velocity
 
 
-@pytest.mark.xfail(strict=True, reason="known (issue #3 note): an 8 d cell on a square-lattice "
-                   "plate keeps compacting by ~0.03 d per unit strain after the stationarity "
-                   "test passes (ordering of the monodisperse bed)")
 def test_top_plate_does_not_drift(small_run):
+    """Once steady, the top plate's linear trend over the 0.2 s record (8
+    strain units) stays below 0.05 d: 0.025 d in this run, which passed the
+    stationarity test after 3 blocks.
+
+    This is this run's result, not a property of every 8 d cell.  Such small
+    monodisperse cells crystallise under shear: measured at V = 1.38 m/s (I ~
+    0.15, dt = t_col/10, seeds 0-2), the bed compacts by 0.6-0.8 d over its
+    first ~30 strain units, most of it after the 15th, long after the test
+    has passed (at 3, 5 and 8 blocks); the plate sank by 0.05-0.15 d over the
+    0.2 s (5.5 strain units) recorded after passing.
+    Within one block that creep (0.03-0.1 d per strain unit) is below the
+    height's noise, so the test cannot see it coming (simulation module doc,
+    step 2).  Before the noise-aware test this was a strict xfail: the
+    fixture's plate then compacted by ~0.03 d per strain unit."""
     cell, ds, _ = small_run
     height = ds["top_plate_height"].values
     trend = np.polyfit(ds["time"].values, height, 1)[0] * float(ds["time"][-1])
     assert abs(trend) < 0.05 * cell.diameter
+
+
+def test_steady_attrs_record_what_the_test_saw(small_run):
+    """The last comparison of the stationarity test is in the attributes: every
+    quantity's change within its limit (the larger of the floor and 2.5
+    standard errors), the height's trend over the last block within its own."""
+    cell, ds, _ = small_run
+    a = ds.attrs
+    assert a["steady_quantities"] == "force_x force_y top_plate_height"
+    assert a["steady_sigmas"] == STEADY_SIGMAS and a["steady_tolerance"] == 0.05
+    assert 2 <= a["steady_blocks"] <= 20
+    diff, se, limit = (np.asarray(a[k], float) for k in
+                       ("steady_difference", "steady_stderr", "steady_limit"))
+    assert diff.shape == se.shape == limit.shape == (3,)
+    assert np.all(se > 0) and np.all(np.abs(diff) <= limit)
+    assert np.all(limit >= STEADY_SIGMAS * se * (1 - 1e-12))
+    fy = float(ds["force_y"].mean())
+    assert limit[0] >= 0.05 * 0.9 * fy and limit[2] >= HEIGHT_TOLERANCE * cell.diameter
+    assert abs(a["steady_trend"]) <= a["steady_trend_limit"]
+    assert a["steady_trend_limit"] >= STEADY_SIGMAS * a["steady_trend_stderr"] * (1 - 1e-12)
+
+
+def _blocks(rng, n, sd, mean=(1.5, 3.7, -0.01), m=STEADY_SUB_BLOCKS):
+    """n pairs of synthetic blocks of sub-block means (F_x, F_y [N], height [m])."""
+    return np.asarray(mean) + rng.normal(size=(n, 2, m, 3)) * np.asarray(sd)
+
+
+#: sub-block scatter of an 8 d cell at I ~ 0.15 (measured): 6 % and 13 % of F_y, 0.05 d
+_CELL_NOISE = (0.06 * 3.7, 0.13 * 3.7, 0.05 * 0.005)
+
+
+def test_stationarity_test_passes_noisy_stationary_blocks():
+    """Stationary blocks as noisy as an 8 d cell's pass the noise-aware test
+    (2.5 standard errors per check: ~88 % of the pairs pass all four), where
+    the fixed floors alone (sigmas=0: 5 % on the forces, 0.01 d on the
+    height and its trend, as the test was before) pass ~3 % of them."""
+    cell = shear_cell(size=(8, 8), height=10)
+    pairs = _blocks(np.random.default_rng(0), 400, _CELL_NOISE)
+    new = np.mean([_is_steady(cell, a, b, 0.05)[0] for a, b in pairs])
+    floors = np.mean([_is_steady(cell, a, b, 0.05, sigmas=0.0)[0] for a, b in pairs])
+    assert new > 0.8
+    assert floors < 0.1
+
+
+def test_stationarity_test_rejects_resolved_changes():
+    """A change well beyond the noise fails, and so does a bed creeping within
+    the newer block although the two block means agree."""
+    cell = shear_cell(size=(8, 8), height=10)
+    rng = np.random.default_rng(1)
+    d, m = cell.diameter, STEADY_SUB_BLOCKS
+    quiet = (0.01, 0.01, 0.002 * d)
+    prev, cur = _blocks(rng, 1, quiet)[0]
+    assert _is_steady(cell, prev, cur, 0.05)[0]
+    shifted = cur + np.array([0.5, 0.0, 0.0])  # F_x up by 13 % of F_y, ~100 standard errors
+    steady, seen = _is_steady(cell, prev, shifted, 0.05)
+    assert not steady and abs(seen["difference"][0]) > seen["limit"][0]
+    creep = cur.copy()
+    creep[:, 2] += 0.1 * d * (np.arange(m) - (m - 1) / 2) / m  # 0.1 d per block, mean kept
+    steady, seen = _is_steady(cell, prev, creep, 0.05)
+    assert not steady
+    assert np.all(np.abs(seen["difference"]) <= seen["limit"])
+    assert seen["trend"] == pytest.approx(0.1 * d, rel=0.1)
+    assert abs(seen["trend"]) > seen["trend_limit"]
+
+
+def test_transient_in_one_block_does_not_widen_the_test():
+    """The top plate landing in the first sub-block of a block (1.5 d in 0.1
+    strain) gives that block a huge scatter; the test takes the quieter block's
+    scatter, so the next block's 0.15 d lower mean still fails."""
+    cell = shear_cell(size=(8, 8), height=10)
+    d = cell.diameter
+    prev, cur = _blocks(np.random.default_rng(2), 1, (0.1, 0.1, 0.01 * d),
+                        mean=(1.5, 3.7, -1.8 * d))[0]
+    prev[0, 2] = -0.3 * d  # the other nine sub-blocks sit at -1.8 d, like the next block
+    steady, seen = _is_steady(cell, prev, cur, 0.05)
+    assert abs(seen["difference"][2]) == pytest.approx(0.15 * d, rel=0.2)
+    assert not steady and abs(seen["difference"][2]) > seen["limit"][2]
+
+
+def test_monitor_measures_sub_blocks_of_a_chute():
+    """The chute's monitor: sub-block means of F_x, F_y and the grains' mean
+    streamwise velocity (a fresh, falling bed: only the bookkeeping is checked)."""
+    chute = inclined_chute(size=(8, 8), height=20)
+    sim, info = build(chute)
+    rows = _monitor(chute, sim, info, 100 * sim.dt)
+    assert rows.shape == (STEADY_SUB_BLOCKS, 3) and np.all(np.isfinite(rows))
+    assert sim.step == 100
+    assert rows[-1, 2] == pytest.approx(sim.velocities[info["grains"], 0].mean(), abs=1e-3)
 
 
 def test_modes_agree_at_low_frequency(small_run):
@@ -112,8 +213,8 @@ def test_resume_reproduces_uninterrupted_record(tmp_path):
     (same chunking, same thread count: bit for bit).  A cheap cell (dt =
     t_col/10, two stationarity blocks) keeps the three runs short; the
     checkpoint path is the same for every scene."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # small domain, not steady
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")  # small domain, perhaps not steady
         cell = shear_cell(size=(8, 8), height=10, wall_velocity=4.0, seed=3, dt_factor=10)
         full = simulate(cell, duration=0.02, sample_rate=100e3, out=tmp_path / "full.nc",
                         chunk_duration=0.005, max_blocks=2)
@@ -124,6 +225,12 @@ def test_resume_reproduces_uninterrupted_record(tmp_path):
     np.testing.assert_array_equal(resumed["force_y"].values, full["force_y"].values)
     np.testing.assert_array_equal(resumed["force_tiles"].values, full["force_tiles"].values)
     np.testing.assert_array_equal(resumed["time"].values, full["time"].values)
+    # the stationarity test's diagnostics travel with the file, and a run that
+    # did not pass warned
+    for key in ("steady", "steady_blocks", "steady_difference", "steady_limit", "steady_trend"):
+        np.testing.assert_array_equal(resumed.attrs[key], full.attrs[key])
+    unsteady = sum(issubclass(w.category, SteadyStateWarning) for w in caught)
+    assert unsteady == 2 * (1 - full.attrs["steady"])  # full and part; the resume prepares nothing
 
 
 def test_simulate_is_the_function_after_importing_its_module():
