@@ -40,7 +40,8 @@ STATUS = {
     2: "overlap larger than 5 % of a diameter",
     3: "particle left the (non-periodic) box",
     4: "particle moved more than half the skin in one step",
-    5: "fluid step unstable: drag relaxation, viscous diffusion or advection faster than the fluid time step",
+    5: ("fluid step unstable: drag relaxation, viscous diffusion or advection faster than "
+        "the fluid time step"),
 }
 OVERLAP_LIMIT = 0.05  # fraction of the smaller diameter
 
