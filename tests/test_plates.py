@@ -27,8 +27,9 @@ def test_wall_kinematics_counts_each_touching_grain_once():
     v[3] = (1.0, -2.0, 0.5)
     v[4] = (3.0, 0.0, -1.5)
     v[5] = (9.0, 9.0, 9.0)
-    start, nbr, _ = build(x, radius, fixed, box, periodic, cells_for(box, 2 * R + 1e-4), 1e-4,
-                          np.zeros(1, np.int64), np.zeros(0, np.int32), np.zeros((0, 3)), False)
+    start, nbr = build(x, radius, fixed, box, periodic, cells_for(box, 2 * R + 1e-4), 1e-4,
+                       np.zeros(1, np.int64), np.zeros(0, np.int32), np.zeros((0, 3)),
+                       np.zeros(0, np.bool_), False)[:2]
     out = np.zeros(7)
     wall_kinematics(x, v, radius, invm, on_plate, start, nbr, box, periodic,
                     np.zeros(6, np.int64), 1, out)

@@ -91,7 +91,9 @@ def test_settling_packing_fraction_and_plate_force():
     sim = _poured_bed()
     free = ~sim.fixed
     weight = sim.masses[free].sum() * 9.81
-    sim.run(duration=0.35)  # fall (~0.15 s) and settle
+    # fall (~0.15 s) and settle: at 0.35 s one pour in three (seeds 1-3, chaotic in the
+    # last bits) still had 1 mm/s rms in the bulk; at 0.45 s all were below 0.25 mm/s
+    sim.run(duration=0.45)
     # at rest: the bulk below the top three layers moves at < 1 mm/s rms.  The
     # kinetic energy left (~1e-4 of the work to lift the bed by d) is a few
     # surface grains rocking in their pockets: rolling without slip dissipates

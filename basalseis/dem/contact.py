@@ -17,6 +17,13 @@ Conventions (one contact between particle ``i`` and ``j``, or ``i`` and a wall):
   restitution exactly ``e_n`` in the continuum limit (clamping ``F_n >= 0``
   would raise e = 0.6 to about 0.63).  The contact ends when the overlap
   ``delta`` returns to zero; its tangential history is then discarded.
+* Each listed pair carries a flag ``touch``: whether it overlapped at the
+  last time step.  A pair that overlaps now and did not then is *fresh*: only
+  then is the onset correction of :func:`onset_weights` tried.  A pair that
+  overlapped then and not now has just separated: only then is the end
+  correction of :func:`end_correction` applied and its tangential history
+  discarded.  (The flag replaces a geometric test on every pair out of
+  contact; it is carried across list rebuilds like the history.)
 * Tangential history (Cundall & Strack 1979): the spring displacement ``xi``
   is rotated into the current tangent plane (keeping its length, as LAMMPS'
   ``gran/hooke/history`` does), incremented by ``v_t dt``, and
@@ -151,7 +158,8 @@ def tangential_force(hist, k, nx, ny, nz, vtx, vty, vtz, utx, uty, utz, fn, kt, 
     ----------
     hist : float64 array (M, 3)
         Tangential spring displacements of all contacts [m]; row ``k`` is
-        read and updated in place.
+        read, and updated in place when ``dt > 0`` (a force evaluation
+        with ``dt = 0`` leaves it untouched).
     k : int
         Row of this contact.
     nx, ny, nz : float
@@ -214,15 +222,16 @@ def tangential_force(hist, k, nx, ny, nz, vtx, vty, vtz, utx, uty, utz, fn, kt, 
         sx = -(ftx + eta_t * vtx) * inv_kt
         sy = -(fty + eta_t * vty) * inv_kt
         sz = -(ftz + eta_t * vtz) * inv_kt
-    hist[k, 0] = sx
-    hist[k, 1] = sy
-    hist[k, 2] = sz
+    if dt > 0.0:
+        hist[k, 0] = sx
+        hist[k, 1] = sy
+        hist[k, 2] = sz
     return ftx, fty, ftz
 
 
 @njit(**KERNEL)
 def contact(nx, ny, nz, delta, vrx, vry, vrz, wsx, wsy, wsz, urx, ury, urz, usx, usy, usz,
-            m_eff, kn, c_e, kt, etat_ratio, mu, dt, hist, k, frictional):
+            m_eff, kn, c_e, kt, etat_ratio, mu, dt, hist, k, frictional, fresh):
     """Full contact force of one pair (normal + tangential) [N].
 
     Parameters
@@ -261,6 +270,10 @@ def contact(nx, ny, nz, delta, vrx, vry, vrz, wsx, wsy, wsz, urx, ury, urz, usx,
         History row of this contact.
     frictional : bool
         False skips all tangential work.
+    fresh : bool
+        The pair did not overlap at the last step: try the onset correction
+        (:func:`onset_weights`).  Wall contacts pass True (the geometric test
+        inside decides alone).
 
     Returns
     -------
@@ -275,9 +288,13 @@ def contact(nx, ny, nz, delta, vrx, vry, vrz, wsx, wsy, wsz, urx, ury, urz, usx,
     vn = vrx * nx + vry * ny + vrz * nz
     un = urx * nx + ury * ny + urz * nz
     eta_n = c_e * math.sqrt(m_eff * kn)
-    w_spring, w_dashpot = onset_weights(delta, un, dt)
-    eta_n *= w_dashpot
-    fn = normal_force(w_spring * delta, vn, kn, eta_n)
+    if fresh:
+        w_spring, w_dashpot = onset_weights(delta, un, dt)
+        eta_n *= w_dashpot
+        delta_eff = w_spring * delta
+    else:
+        delta_eff = delta
+    fn = normal_force(delta_eff, vn, kn, eta_n)
     fx = -fn * nx
     fy = -fn * ny
     fz = -fn * nz

@@ -26,10 +26,10 @@ turns into :class:`basalseis.SimulationError` naming step and particle.
 """
 import numpy as np
 
-from .._numba import PARALLEL, SERIAL, njit, prange
+from .._numba import KERNEL, PARALLEL, SERIAL, njit, prange
 from .contact import contact, end_correction
 from .fluid import D_TIME, P_NSUB, fluid_forces, fluid_step
-from .neighbours import build
+from .neighbours import build, half_box, min_image
 from .plates import (move_rigid, rigid_contact_force, rigid_half_kick, tile_forces,
                      wall_kinematics)
 
@@ -53,45 +53,72 @@ def _flag(bad, c, code, particle):
         bad[c, 1] = particle
 
 
-@njit(**SERIAL)
-def _kick_drift_one(i, c, x, v, w, f, tq, invm, invi, gravity, dt, box, periodic, x_build,
-                    half_skin2, bad, fext):
+@njit(**KERNEL)
+def _wrap(xa, length, periodic):
+    """Position wrapped into ``[0, length)`` on a periodic axis [m]."""
+    if periodic:
+        if xa < 0.0:
+            xa += length
+            if xa >= length:
+                xa = 0.0
+        elif xa >= length:
+            xa -= length
+    return xa
+
+
+@njit(**KERNEL)
+def _kick_drift_one(i, c, x, v, w, f, tq, invm, invi, gravity, dt, box, periodic, hbox,
+                    x_build, half_skin2, bad, fext):
     """Half kick and drift of free particle ``i``; returns its squared
     displacement since the list build [m^2] and flags blow-ups in ``bad[c]``.
 
-    ``fext`` (N, 3) holds the fluid force [N] (empty in a dry scene)."""
+    ``fext`` (N, 3) holds the fluid force [N] (empty in a dry scene);
+    ``hbox`` comes from :func:`half_box`.  A non-finite value of x, v or
+    omega is flagged (their sum is then not finite)."""
     half = 0.5 * dt
-    wet = fext.shape[0] > 0
-    for a in range(3):
-        fa = f[i, a] + fext[i, a] if wet else f[i, a]
-        v[i, a] += half * (fa * invm[i] + gravity[a])
-        w[i, a] += half * tq[i, a] * invi[i]
-        x[i, a] += dt * v[i, a]
-    step2 = dt * dt * (v[i, 0] ** 2 + v[i, 1] ** 2 + v[i, 2] ** 2)
-    if step2 > half_skin2:
+    mi = invm[i]
+    hi = half * invi[i]
+    f0 = f[i, 0]
+    f1 = f[i, 1]
+    f2 = f[i, 2]
+    if fext.shape[0] > 0:
+        f0 += fext[i, 0]
+        f1 += fext[i, 1]
+        f2 += fext[i, 2]
+    v0 = v[i, 0] + half * (f0 * mi + gravity[0])
+    v1 = v[i, 1] + half * (f1 * mi + gravity[1])
+    v2 = v[i, 2] + half * (f2 * mi + gravity[2])
+    w0 = w[i, 0] + hi * tq[i, 0]
+    w1 = w[i, 1] + hi * tq[i, 1]
+    w2 = w[i, 2] + hi * tq[i, 2]
+    x0 = x[i, 0] + dt * v0
+    x1 = x[i, 1] + dt * v1
+    x2 = x[i, 2] + dt * v2
+    v[i, 0] = v0
+    v[i, 1] = v1
+    v[i, 2] = v2
+    w[i, 0] = w0
+    w[i, 1] = w1
+    w[i, 2] = w2
+    total = x0 + x1 + x2 + v0 + v1 + v2 + w0 + w1 + w2
+    if not (total - total == 0.0):
+        _flag(bad, c, 1, i)
+    if dt * dt * (v0 * v0 + v1 * v1 + v2 * v2) > half_skin2:
         _flag(bad, c, 4, i)
-    d2 = 0.0
-    for a in range(3):
-        xa = x[i, a]
-        if xa != xa or v[i, a] != v[i, a] or w[i, a] != w[i, a]:
-            _flag(bad, c, 1, i)
-        if periodic[a]:
-            if xa < 0.0:
-                xa += box[a]
-                if xa >= box[a]:
-                    xa = 0.0
-                x[i, a] = xa
-            elif xa >= box[a]:
-                xa -= box[a]
-                x[i, a] = xa
-            d = xa - x_build[i, a]
-            d -= box[a] * np.rint(d / box[a])
-        else:
-            if xa < 0.0 or xa > box[a]:
-                _flag(bad, c, 3, i)
-            d = xa - x_build[i, a]
-        d2 += d * d
-    return d2
+    x0 = _wrap(x0, box[0], periodic[0])
+    x1 = _wrap(x1, box[1], periodic[1])
+    x2 = _wrap(x2, box[2], periodic[2])
+    if ((not periodic[0] and (x0 < 0.0 or x0 > box[0]))
+            or (not periodic[1] and (x1 < 0.0 or x1 > box[1]))
+            or (not periodic[2] and (x2 < 0.0 or x2 > box[2]))):
+        _flag(bad, c, 3, i)
+    x[i, 0] = x0
+    x[i, 1] = x1
+    x[i, 2] = x2
+    d0 = min_image(x0 - x_build[i, 0], box[0], hbox[0])
+    d1 = min_image(x1 - x_build[i, 1], box[1], hbox[1])
+    d2 = min_image(x2 - x_build[i, 2], box[2], hbox[2])
+    return d0 * d0 + d1 * d1 + d2 * d2
 
 
 @njit(**PARALLEL)
@@ -102,29 +129,32 @@ def kick_drift(x, v, w, f, tq, invm, invi, fixed, gravity, dt, box, periodic, x_
     ``maxdisp[c]`` receives the largest squared displacement [m^2] since the
     list build in chunk ``c``; ``bad[c]`` the first (code, particle) found.
     """
+    hbox = half_box(box, periodic)
     for c in prange(bounds.shape[0] - 1):
         worst = 0.0
         for i in range(bounds[c], bounds[c + 1]):
             if fixed[i]:
                 continue
             d2 = _kick_drift_one(i, c, x, v, w, f, tq, invm, invi, gravity, dt, box,
-                                 periodic, x_build, half_skin2, bad, fext)
+                                 periodic, hbox, x_build, half_skin2, bad, fext)
             if d2 > worst:
                 worst = d2
         maxdisp[c] = worst
 
 
 @njit(**PARALLEL)
-def pair_forces(x, v, w, f, tq, radius, invm, invi, gravity, start, nbr, hist, rows, fbuf, tbuf, box, periodic,
-                kn, c_e, kt, etat_ratio, mu, dt, frictional, bad):
+def pair_forces(x, v, w, f, tq, radius, invm, invi, gravity, start, nbr, hist, touch, rows, fbuf,
+                tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, frictional, bad):
     """Contact forces of all listed pairs into per-chunk buffers.
 
     ``rows[c]:rows[c+1]`` are the list rows of chunk ``c``; ``fbuf[c]`` and
     ``tbuf[c]`` (N, 3) receive its forces [N] and torques [N m] and must be
     zero on entry.  ``dt`` is the history increment time [s] (0 for a
-    force evaluation that must not advance the tangential springs).
+    force evaluation that must not advance the tangential springs nor the
+    contact flags ``touch``, see :mod:`basalseis.dem.contact`).
     """
     hdt = 0.5 * dt
+    hbox = half_box(box, periodic)
     for c in prange(rows.shape[0] - 1):
         fb = fbuf[c]
         tb = tbuf[c]
@@ -167,12 +197,9 @@ def pair_forces(x, v, w, f, tq, radius, invm, invi, gravity, start, nbr, hist, r
                 d0 = x[j, 0] - xi0
                 d1 = x[j, 1] - xi1
                 d2 = x[j, 2] - xi2
-                if periodic[0]:
-                    d0 -= box[0] * np.rint(d0 / box[0])
-                if periodic[1]:
-                    d1 -= box[1] * np.rint(d1 / box[1])
-                if periodic[2]:
-                    d2 -= box[2] * np.rint(d2 / box[2])
+                d0 = min_image(d0, box[0], hbox[0])
+                d1 = min_image(d1, box[1], hbox[1])
+                d2 = min_image(d2, box[2], hbox[2])
                 rj = radius[j]
                 rsum = ri + rj
                 dist2 = d0 * d0 + d1 * d1 + d2 * d2
@@ -180,31 +207,28 @@ def pair_forces(x, v, w, f, tq, radius, invm, invi, gravity, start, nbr, hist, r
                 ur1 = vi1 - v[j, 1]
                 ur2 = vi2 - v[j, 2]
                 if dist2 >= rsum * rsum:
-                    if frictional and hist[k, 0] != 0.0:
-                        hist[k, 0] = 0.0
-                        hist[k, 1] = 0.0
-                        hist[k, 2] = 0.0
-                    if dt > 0.0:
-                        # did the contact end during the last step?  (cheap test
-                        # first: gap < |u| dt  <=>  (d^2 - R^2)^2 < 4 R^2 |u|^2 dt^2)
-                        u2 = ur0 * ur0 + ur1 * ur1 + ur2 * ur2
-                        excess = dist2 - rsum * rsum
-                        if excess * excess < 4.0 * rsum * rsum * u2 * dt * dt:
-                            dist = np.sqrt(dist2)
-                            inv = 1.0 / dist
-                            nx = d0 * inv
-                            ny = d1 * inv
-                            nz = d2 * inv
-                            un = ur0 * nx + ur1 * ny + ur2 * nz
-                            eta_n = c_e * np.sqrt(kn / (mi + invm[j]))
-                            fn = end_correction(dist - rsum, un, kn, eta_n, dt)
-                            if fn != 0.0:
-                                fxi -= fn * nx
-                                fyi -= fn * ny
-                                fzi -= fn * nz
-                                fb[j, 0] += fn * nx
-                                fb[j, 1] += fn * ny
-                                fb[j, 2] += fn * nz
+                    if touch[k] and dt > 0.0:
+                        # the contact ended during the last step
+                        touch[k] = False
+                        if frictional:
+                            hist[k, 0] = 0.0
+                            hist[k, 1] = 0.0
+                            hist[k, 2] = 0.0
+                        dist = np.sqrt(dist2)
+                        inv = 1.0 / dist
+                        nx = d0 * inv
+                        ny = d1 * inv
+                        nz = d2 * inv
+                        un = ur0 * nx + ur1 * ny + ur2 * nz
+                        eta_n = c_e * np.sqrt(kn / (mi + invm[j]))
+                        fn = end_correction(dist - rsum, un, kn, eta_n, dt)
+                        if fn != 0.0:
+                            fxi -= fn * nx
+                            fyi -= fn * ny
+                            fzi -= fn * nz
+                            fb[j, 0] += fn * nx
+                            fb[j, 1] += fn * ny
+                            fb[j, 2] += fn * nz
                     continue
                 dist = np.sqrt(dist2)
                 delta = rsum - dist
@@ -237,10 +261,13 @@ def pair_forces(x, v, w, f, tq, radius, invm, invi, gravity, start, nbr, hist, r
                     vs0 = us0 + qi0 + mij * tq[j, 0]
                     vs1 = us1 + qi1 + mij * tq[j, 1]
                     vs2 = us2 + qi2 + mij * tq[j, 2]
+                fresh = not touch[k]
+                if fresh and dt > 0.0:
+                    touch[k] = True
                 fx, fy, fz, cx, cy, cz, fn = contact(
                     nx, ny, nz, delta, vr0, vr1, vr2, vs0, vs1, vs2,
                     ur0, ur1, ur2, us0, us1, us2,
-                    m_eff, kn, c_e, kt, etat_ratio, mu, dt, hist, k, frictional)
+                    m_eff, kn, c_e, kt, etat_ratio, mu, dt, hist, k, frictional, fresh)
                 fxi += fx
                 fyi += fy
                 fzi += fz
@@ -280,6 +307,7 @@ def reduce_kick(x, v, w, f, tq, fbuf, tbuf, invm, invi, radius, fixed, gravity, 
     nchunk = fbuf.shape[0]
     wet = fext.shape[0] > 0
     nwall = wall_axis.shape[0]
+    hbox = half_box(box, periodic)
     half = 0.5 * dt
     for c in prange(bounds.shape[0] - 1):
         for q in range(nwall):
@@ -301,7 +329,8 @@ def reduce_kick(x, v, w, f, tq, fbuf, tbuf, invm, invi, radius, fixed, gravity, 
                 fbuf[t, i, 0] = 0.0
                 fbuf[t, i, 1] = 0.0
                 fbuf[t, i, 2] = 0.0
-                if frictional:
+            if frictional:
+                for t in range(nchunk):
                     tx += tbuf[t, i, 0]
                     ty += tbuf[t, i, 1]
                     tz += tbuf[t, i, 2]
@@ -358,7 +387,7 @@ def reduce_kick(x, v, w, f, tq, fbuf, tbuf, invm, invi, radius, fixed, gravity, 
                         ri * (w[i, 2] + p * tq[i, 2] * invi[i]),
                         v[i, 0], v[i, 1], v[i, 2], ri * w[i, 0], ri * w[i, 1], ri * w[i, 2],
                         1.0 / invm[i], kn, c_e, kt, etat_ratio, mu, hdt, wall_hist, k,
-                        frictional)
+                        frictional, True)
                     fx += wfx
                     fy += wfy
                     fz += wfz
@@ -375,13 +404,21 @@ def reduce_kick(x, v, w, f, tq, fbuf, tbuf, invm, invi, radius, fixed, gravity, 
             tq[i, 1] = ty
             tq[i, 2] = tz
             if kick and not fixed[i]:
-                for a in range(3):
-                    fa = f[i, a] + fext[i, a] if wet else f[i, a]
-                    v[i, a] += half * (fa * invm[i] + gravity[a])
-                    w[i, a] += half * tq[i, a] * invi[i]
+                if wet:
+                    fx += fext[i, 0]
+                    fy += fext[i, 1]
+                    fz += fext[i, 2]
+                mi = invm[i]
+                v[i, 0] += half * (fx * mi + gravity[0])
+                v[i, 1] += half * (fy * mi + gravity[1])
+                v[i, 2] += half * (fz * mi + gravity[2])
+                hi = half * invi[i]
+                w[i, 0] += hi * tx
+                w[i, 1] += hi * ty
+                w[i, 2] += hi * tz
                 if drift:
                     d2 = _kick_drift_one(i, c, x, v, w, f, tq, invm, invi, gravity, dt, box,
-                                         periodic, x_build, half_skin2, bad, fext)
+                                         periodic, hbox, x_build, half_skin2, bad, fext)
                     if d2 > worst:
                         worst = d2
         if drift:
@@ -422,7 +459,7 @@ def _report(status, code, step, particle):
 
 @njit(**SERIAL)
 def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, dt,
-            box, periodic, ncell, skin, x_build, start, nbr, hist, rows, fbuf, tbuf,
+            box, periodic, ncell, skin, x_build, start, nbr, hist, touch, rows, fbuf, tbuf,
             bounds, kn, c_e, kt, etat_ratio, mu, frictional,
             wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf, plates, record, status,
             fluid):
@@ -453,7 +490,7 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
 
     Returns
     -------
-    start, nbr, hist, rows, steps_done
+    start, nbr, hist, touch, rows, steps_done
     """
     plate_idx, plate_tile, on_plate, tile_now, tile_acc, rigid_idx, rigid = plates
     n_per_sample, rec_inst, rec_mean, rec_wall, rec_top, mark, count = record
@@ -479,24 +516,24 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
         code, particle = _first_bad(bad)
         if code != 0:
             _report(status, code, step0 + s, particle)
-            return start, nbr, hist, rows, s
+            return start, nbr, hist, touch, rows, s
         worst = maxdisp.max()
         if has_rigid:
             worst = max(worst, rigid[6] ** 2 + rigid[7] ** 2 + rigid[8] ** 2)
         if worst > half_skin2:
-            start, nbr, hist = build(x, radius, fixed, box, periodic, ncell, skin, start,
-                                     nbr, hist, frictional)
+            start, nbr, hist, touch = build(x, radius, fixed, box, periodic, ncell, skin,
+                                            start, nbr, hist, touch, frictional)
             rows = _row_chunks(start, nchunk)
             x_build[:] = x
             maxdisp[:] = 0.0
             rigid[6:9] = 0.0
             status[3] += 1
-        pair_forces(x, v, w, f, tq, radius, invm, invi, gravity, start, nbr, hist, rows, fbuf,
-                    tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, frictional, bad)
+        pair_forces(x, v, w, f, tq, radius, invm, invi, gravity, start, nbr, hist, touch, rows,
+                    fbuf, tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, frictional, bad)
         code, particle = _first_bad(bad)
         if code != 0:
             _report(status, code, step0 + s, particle)
-            return start, nbr, hist, rows, s
+            return start, nbr, hist, touch, rows, s
         if wet:
             fluid_forces(x, v, radius, fixed, fparams, fcells, fext, dt, fdiag)
             fdiag[D_TIME] += dt
@@ -504,7 +541,7 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
                 fluid_step(x, v, radius, fparams, fcells, gravity, fdiag, status)
                 if status[0] != 0:
                     status[1] = step0 + s
-                    return start, nbr, hist, rows, s
+                    return start, nbr, hist, touch, rows, s
         sample = n_per_sample > 0 and (s + 1) % n_per_sample == 0
         fused = s + 1 < nsteps and not sample
         reduce_kick(x, v, w, f, tq, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt,
@@ -537,20 +574,20 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
             code, particle = _first_bad(bad)
             if code != 0:
                 _report(status, code, step0 + s, particle)
-                return start, nbr, hist, rows, s + 1
-    return start, nbr, hist, rows, nsteps
+                return start, nbr, hist, touch, rows, s + 1
+    return start, nbr, hist, touch, rows, nsteps
 
 
 @njit(**SERIAL)
 def evaluate_forces(x, v, w, f, tq, invm, invi, radius, fixed, gravity, box, periodic,
-                    start, nbr, hist, rows, fbuf, tbuf, bounds, kn, c_e, kt, etat_ratio,
+                    start, nbr, hist, touch, rows, fbuf, tbuf, bounds, kn, c_e, kt, etat_ratio,
                     mu, frictional, wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
                     status):
     """Forces and torques at the current state, without moving or advancing history."""
     nchunk = bounds.shape[0] - 1
     bad = np.zeros((nchunk, 2), np.int64)
-    pair_forces(x, v, w, f, tq, radius, invm, invi, gravity, start, nbr, hist, rows, fbuf, tbuf, box, periodic,
-                kn, c_e, kt, etat_ratio, mu, 0.0, frictional, bad)
+    pair_forces(x, v, w, f, tq, radius, invm, invi, gravity, start, nbr, hist, touch, rows, fbuf,
+                tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, 0.0, frictional, bad)
     reduce_kick(x, v, w, f, tq, fbuf, tbuf, invm, invi, radius, fixed, gravity, 0.0, bounds,
                 wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
                 kn, c_e, kt, etat_ratio, mu, 0.0, frictional, False, bad,

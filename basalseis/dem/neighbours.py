@@ -4,7 +4,7 @@ The list holds every pair ``i < j`` whose centres are closer than
 ``r_i + r_j + skin`` when it is built, except pairs of two fixed particles
 (they never interact).  It is stored row-wise (CSR): the neighbours of ``i``
 are ``nbr[start[i]:start[i+1]]``, sorted, so the tangential history of a pair
-can be carried across rebuilds by a merge of the old and new rows (as LAMMPS'
+and its contact flag can be carried across rebuilds by a merge of the old and new rows (as LAMMPS'
 ``fix neigh/history`` does).  The engine rebuilds it only when some particle
 has moved more than ``skin / 2`` since the last build, which keeps every
 contact in the list.
@@ -17,7 +17,32 @@ two cutoffs along each periodic axis.
 """
 import numpy as np
 
-from .._numba import PARALLEL, SERIAL, njit, prange
+from .._numba import KERNEL, PARALLEL, SERIAL, njit, prange
+
+
+@njit(**KERNEL)
+def min_image(d, length, half):
+    """Minimum-image separation along one axis [m].
+
+    ``half`` is ``length / 2`` on a periodic axis and ``inf`` on another.
+    Valid for ``|d| < 3 length / 2``, which holds for the difference of two
+    wrapped positions.  A compare instead of ``d - L rint(d / L)``: no
+    division in the pair loop (the same result except exactly at ``|d| = L/2``).
+    """
+    if d > half:
+        return d - length
+    if d < -half:
+        return d + length
+    return d
+
+
+@njit(**SERIAL)
+def half_box(box, periodic):
+    """Half box lengths [m] on periodic axes, ``inf`` on the others."""
+    out = np.empty(3)
+    for a in range(3):
+        out[a] = 0.5 * box[a] if periodic[a] else np.inf
+    return out
 
 
 @njit(**SERIAL)
@@ -96,7 +121,7 @@ def _axis_cells(c, n, periodic, out):
 
 
 @njit(**SERIAL)
-def _scan(i, x, radius, fixed, box, periodic, ncell, cell_of, cell_start, order,
+def _scan(i, x, radius, fixed, box, periodic, hbox, ncell, cell_of, cell_start, order,
           skin, row, write):
     """Count (and, if ``write``, store in ``row``) the neighbours j > i of i."""
     flat = cell_of[i]
@@ -126,12 +151,9 @@ def _scan(i, x, radius, fixed, box, periodic, ncell, cell_of, cell_start, order,
                     d0 = x[j, 0] - xi0
                     d1 = x[j, 1] - xi1
                     d2 = x[j, 2] - xi2
-                    if periodic[0]:
-                        d0 -= box[0] * np.rint(d0 / box[0])
-                    if periodic[1]:
-                        d1 -= box[1] * np.rint(d1 / box[1])
-                    if periodic[2]:
-                        d2 -= box[2] * np.rint(d2 / box[2])
+                    d0 = min_image(d0, box[0], hbox[0])
+                    d1 = min_image(d1, box[1], hbox[1])
+                    d2 = min_image(d2, box[2], hbox[2])
                     cut = ri + radius[j] + skin
                     if d0 * d0 + d1 * d1 + d2 * d2 < cut * cut:
                         if write:
@@ -144,17 +166,19 @@ def _scan(i, x, radius, fixed, box, periodic, ncell, cell_of, cell_start, order,
 def _count_rows(x, radius, fixed, box, periodic, ncell, cell_of, cell_start, order,
                 skin, counts):
     dummy = np.empty(0, np.int32)
+    hbox = half_box(box, periodic)
     for i in prange(x.shape[0]):
-        counts[i] = _scan(i, x, radius, fixed, box, periodic, ncell, cell_of,
+        counts[i] = _scan(i, x, radius, fixed, box, periodic, hbox, ncell, cell_of,
                           cell_start, order, skin, dummy, False)
 
 
 @njit(**PARALLEL)
 def _fill_rows(x, radius, fixed, box, periodic, ncell, cell_of, cell_start, order,
                skin, start, nbr):
+    hbox = half_box(box, periodic)
     for i in prange(x.shape[0]):
         row = nbr[start[i]:start[i + 1]]
-        _scan(i, x, radius, fixed, box, periodic, ncell, cell_of, cell_start, order,
+        _scan(i, x, radius, fixed, box, periodic, hbox, ncell, cell_of, cell_start, order,
               skin, row, True)
         # insertion sort: rows are short and the merge of histories needs order
         for a in range(1, row.shape[0]):
@@ -167,8 +191,8 @@ def _fill_rows(x, radius, fixed, box, periodic, ncell, cell_of, cell_start, orde
 
 
 @njit(**PARALLEL)
-def _carry_history(start, nbr, old_start, old_nbr, old_hist, hist):
-    """Copy each surviving pair's tangential history from the old list."""
+def _carry_history(start, nbr, old_start, old_nbr, old_hist, old_touch, hist, touch, frictional):
+    """Copy each surviving pair's contact flag and tangential history from the old list."""
     for i in prange(start.shape[0] - 1):
         p = old_start[i] if i < old_start.shape[0] - 1 else 0
         p_end = old_start[i + 1] if i < old_start.shape[0] - 1 else 0
@@ -177,19 +201,23 @@ def _carry_history(start, nbr, old_start, old_nbr, old_hist, hist):
             while p < p_end and old_nbr[p] < j:
                 p += 1
             if p < p_end and old_nbr[p] == j:
-                hist[k, 0] = old_hist[p, 0]
-                hist[k, 1] = old_hist[p, 1]
-                hist[k, 2] = old_hist[p, 2]
+                touch[k] = old_touch[p]
+                if frictional:
+                    hist[k, 0] = old_hist[p, 0]
+                    hist[k, 1] = old_hist[p, 1]
+                    hist[k, 2] = old_hist[p, 2]
             else:
-                hist[k, 0] = 0.0
-                hist[k, 1] = 0.0
-                hist[k, 2] = 0.0
+                touch[k] = False
+                if frictional:
+                    hist[k, 0] = 0.0
+                    hist[k, 1] = 0.0
+                    hist[k, 2] = 0.0
 
 
 @njit(**SERIAL)
 def build(x, radius, fixed, box, periodic, ncell, skin, old_start, old_nbr, old_hist,
-          frictional):
-    """Build the half Verlet list and carry tangential history over.
+          old_touch, frictional):
+    """Build the half Verlet list and carry contact flags and tangential history over.
 
     Parameters
     ----------
@@ -207,14 +235,17 @@ def build(x, radius, fixed, box, periodic, ncell, skin, old_start, old_nbr, old_
         Cells per axis (cell side >= largest cutoff).
     skin : float
         Verlet skin [m].
-    old_start, old_nbr, old_hist
-        The previous list and its history (``old_start`` of length 1 for none).
+    old_start, old_nbr, old_hist, old_touch
+        The previous list, its tangential history and its contact flags
+        (``old_start`` of length 1 for none).
     frictional : bool
         Whether tangential history is kept (else ``hist`` has zero rows).
 
     Returns
     -------
-    start : int64 (N+1,), nbr : int32 (P,), hist : float64 (P or 0, 3)
+    start : int64 (N+1,), nbr : int32 (P,), hist : float64 (P or 0, 3), touch : bool (P,)
+        ``touch[k]``: pair ``k`` overlapped at the last step (see
+        :mod:`basalseis.dem.contact`).
     """
     n = x.shape[0]
     cell_of, cell_start, order = cell_index(x, box, ncell)
@@ -228,12 +259,11 @@ def build(x, radius, fixed, box, periodic, ncell, skin, old_start, old_nbr, old_
     nbr = np.empty(start[n], np.int32)
     _fill_rows(x, radius, fixed, box, periodic, ncell, cell_of, cell_start, order,
                skin, start, nbr)
-    if frictional:
-        hist = np.empty((start[n], 3), np.float64)
-        _carry_history(start, nbr, old_start, old_nbr, old_hist, hist)
-    else:
-        hist = np.empty((0, 3), np.float64)
-    return start, nbr, hist
+    hist = np.empty((start[n] if frictional else 0, 3), np.float64)
+    touch = np.empty(start[n], np.bool_)
+    _carry_history(start, nbr, old_start, old_nbr, old_hist, old_touch, hist, touch,
+                   frictional)
+    return start, nbr, hist, touch
 
 
 def cells_for(box, cutoff):

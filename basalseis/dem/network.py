@@ -114,7 +114,7 @@ def list_contacts(x, v, w, radius, invm, start, nbr, hist, box, periodic, kn, c_
                 nx, ny, nz, rsum - dist, vr0, vr1, vr2, vs0, vs1, vs2,
                 vr0, vr1, vr2, vs0, vs1, vs2,
                 1.0 / (invm[i] + invm[j]), kn, c_e, kt, etat_ratio, mu, 0.0, scratch, 0,
-                frictional)
+                frictional, False)
             pair_i[m] = i
             pair_j[m] = j
             branch[m, 0] = d0

@@ -135,6 +135,7 @@ class System:
         self._start = np.zeros(1, dtype=np.int64)
         self._nbr = np.zeros(0, dtype=np.int32)
         self._hist = np.zeros((0, 3))
+        self._touch = np.zeros(0, np.bool_)
         self._wall_hist = np.zeros((0, 3))
         self._dirty = True
         self._dt = None
@@ -300,7 +301,7 @@ class System:
         start, nbr, _ = build(self._x, self._radius, self._fixed, self.box, self.periodic,
                               cells_for(self.box, self._cutoff()), 0.0,
                               np.zeros(1, np.int64), np.zeros(0, np.int32), np.zeros((0, 3)),
-                              False)
+                              np.zeros(0, np.bool_), False)[:3]
         if len(nbr) == 0:
             return
         i = np.repeat(np.arange(self.n_particles), np.diff(start))
@@ -667,7 +668,7 @@ class System:
     # --- checkpoints ------------------------------------------------------------
     _STATE_ARRAYS = ("_x", "_v", "_w", "_f", "_tq", "_radius", "_fixed", "_invm", "_invi",
                      "_wall_axis", "_wall_pos", "_wall_sign", "_wall_force", "_start", "_nbr",
-                     "_hist", "_wall_hist", "_plate_idx", "_plate_tile", "_tile_now",
+                     "_hist", "_touch", "_wall_hist", "_plate_idx", "_plate_tile", "_tile_now",
                      "_tile_acc", "_rigid_idx", "_rigid", "_x_build", "_gravity",
                      "_fluid_params", "_fluid_cells", "_fluid_diag", "_fext")
 
@@ -691,6 +692,8 @@ class System:
         for name in self._STATE_ARRAYS:
             if name in state:  # fluid arrays are absent from older checkpoints
                 setattr(self, name, np.array(state[name]))
+        if "_touch" not in state:  # checkpoints before the contact flags
+            self._touch = self._overlapping_pairs()
         if self._rigid.size < RIGID_SIZE:  # checkpoints before the slow-velocity damper
             self._rigid = np.concatenate([self._rigid, np.zeros(RIGID_SIZE - self._rigid.size)])
         time, step, rebuilds, dt = state["_scalars"]
@@ -709,6 +712,19 @@ class System:
         self._on_plate = np.zeros(n, np.bool_)
         self._on_plate[self._plate_idx] = True
         self._dirty = False
+
+    def _overlapping_pairs(self):
+        """Which listed pairs overlap at the current positions (bool, one per pair).
+
+        After a step this is what the contact flags hold, so it rebuilds them
+        for a checkpoint written before they existed."""
+        i = np.repeat(np.arange(self.n_particles), np.diff(self._start))
+        j = self._nbr.astype(np.int64)
+        d = self._x[j] - self._x[i]
+        for a in range(3):
+            if self.periodic[a]:
+                d[:, a] -= self.box[a] * np.rint(d[:, a] / self.box[a])
+        return np.linalg.norm(d, axis=1) < self._radius[i] + self._radius[j]
 
     def _check_fluid_state(self, state):
         """A wet state needs this system's fluid, a dry one no fluid."""
@@ -812,9 +828,9 @@ class System:
     def _rebuild(self):
         mat = self.material
         self._ncell = cells_for(self.box, self._cutoff())
-        self._start, self._nbr, self._hist = build(
+        self._start, self._nbr, self._hist, self._touch = build(
             self._x, self._radius, self._fixed, self.box, self.periodic, self._ncell,
-            self.skin, self._start, self._nbr, self._hist, mat.frictional)
+            self.skin, self._start, self._nbr, self._hist, self._touch, mat.frictional)
         self._x_build = self._x.copy()
         self.rebuilds += 1
 
@@ -827,6 +843,8 @@ class System:
             return
         self._check_geometry()
         self._rebuild()
+        # contact flags: "overlapped at the last force evaluation", which is now
+        self._touch = self._overlapping_pairs()
         self._bounds = bounds
         self._rows = engine._row_chunks(self._start, nchunk)
         n = self.n_particles
@@ -860,7 +878,7 @@ class System:
         engine.evaluate_forces(
             self._x, self._v, self._w, self._f, self._tq, self._invm, self._invi, self._radius,
             self._fixed, self._gravity, self.box, self.periodic, self._start, self._nbr,
-            self._hist, self._rows, self._fbuf, self._tbuf, self._bounds, mat.kn,
+            self._hist, self._touch, self._rows, self._fbuf, self._tbuf, self._bounds, mat.kn,
             mat.damping_factor, mat.kt, mat.etat_ratio, mat.friction, mat.frictional,
             self._wall_axis, self._wall_pos, self._wall_sign, self._wall_hist, self._wall_fbuf,
             status)
@@ -948,11 +966,11 @@ class System:
         return (self._fluid_params, self._fluid_cells, self._fext, self._fluid_diag)
 
     def _call_advance(self, steps, record, plates, mat, status, dt):
-        self._start, self._nbr, self._hist, self._rows, done = engine.advance(
+        self._start, self._nbr, self._hist, self._touch, self._rows, done = engine.advance(
             int(steps), self.step, self._x, self._v, self._w, self._f, self._tq, self._invm,
             self._invi, self._radius, self._fixed, self._gravity, dt, self.box, self.periodic,
             self._ncell, self.skin, self._x_build, self._start, self._nbr, self._hist,
-            self._rows, self._fbuf, self._tbuf, self._bounds, mat.kn, mat.damping_factor,
+            self._touch, self._rows, self._fbuf, self._tbuf, self._bounds, mat.kn, mat.damping_factor,
             mat.kt, mat.etat_ratio, mat.friction, mat.frictional, self._wall_axis,
             self._wall_pos, self._wall_sign, self._wall_hist, self._wall_fbuf, plates, record,
             status, self._fluid_tuple())
