@@ -17,10 +17,13 @@ OVERLAP_TOLERANCE = 0.01
 #: Default Verlet skin, in particle diameters.
 DEFAULT_SKIN = 0.1
 #: Systems with fewer particles run on one thread: below this size the two
-#: parallel regions per step cost more in thread wake-ups than they save
-#: (measured: a 1 000-particle bed ran at 6.3e6 particle-steps/s on one thread
-#: and 4.4e6 on two).
-PARALLEL_MIN_PARTICLES = 5000
+#: parallel regions per step cost more in thread wake-ups than they save.
+#: Measured on 2 cores with the bounded OpenMP spin of ``basalseis._numba``:
+#: a frictional dense gas of 125 spheres took 5.6 us per step on one thread
+#: and 8.2 on two, of 512 the same on both, of 1 000 25 against 20; the
+#: settled 1 000-sphere bed of ``benchmarks/`` ran at 1.0e7 and 1.5e7
+#: particle-steps/s.
+PARALLEL_MIN_PARTICLES = 500
 
 
 def _vector3(name, value):
@@ -627,7 +630,8 @@ class System:
 
     @property
     def top_plate(self):
-        """Top-plate state: dict of velocity (3,) [m/s], height change [m], contact force (2,) [N]."""
+        """Top-plate state: dict of velocity (3,) [m/s], height change [m], contact
+        force (2,) [N]."""
         r = self._rigid
         return {"velocity": r[0:3].copy(), "height": float(r[9]),
                 "contact_force": r[10:12].copy()}
@@ -970,8 +974,9 @@ class System:
             int(steps), self.step, self._x, self._v, self._w, self._f, self._tq, self._invm,
             self._invi, self._radius, self._fixed, self._gravity, dt, self.box, self.periodic,
             self._ncell, self.skin, self._x_build, self._start, self._nbr, self._hist,
-            self._touch, self._rows, self._fbuf, self._tbuf, self._bounds, mat.kn, mat.damping_factor,
-            mat.kt, mat.etat_ratio, mat.friction, mat.frictional, self._wall_axis,
+            self._touch, self._rows, self._fbuf, self._tbuf, self._bounds, mat.kn,
+            mat.damping_factor, mat.kt, mat.etat_ratio, mat.friction, mat.frictional,
+            self._wall_axis,
             self._wall_pos, self._wall_sign, self._wall_hist, self._wall_fbuf, plates, record,
             status, self._fluid_tuple())
         return done
