@@ -206,6 +206,42 @@ def test_frictionless_keeps_no_history():
     assert sim2._hist.shape == (len(sim2._nbr), 3)
 
 
+def test_contact_flags_hold_the_overlaps_of_the_last_step():
+    """After each step a pair's contact flag says whether it overlaps at the
+    current positions (the onset and end corrections key on it)."""
+    sim = dense_gas(restitution=0.6, friction=0.5, spacing=1.02, jitter=0.01, n_side=6)
+    for _ in range(5):
+        sim.run(steps=337)
+        assert sim._touch.any() and not sim._touch.all()
+        np.testing.assert_array_equal(sim._touch, sim._overlapping_pairs())
+
+
+def test_state_without_contact_flags_resumes_the_same_run():
+    """A checkpoint written before the contact flags existed continues the run
+    bit for bit: the flags are rebuilt from the overlaps."""
+    sim = dense_gas(restitution=0.6, friction=0.5, spacing=1.02, jitter=0.01, n_side=6)
+    sim.run(steps=500)
+    assert sim._touch.any()
+    state = sim.get_state()
+    del state["_touch"]
+    other = dense_gas(restitution=0.6, friction=0.5, spacing=1.02, jitter=0.01, n_side=6)
+    other.set_state(state)
+    sim.run(steps=200)
+    other.run(steps=200)
+    np.testing.assert_array_equal(other.positions, sim.positions)
+    np.testing.assert_array_equal(other.omegas, sim.omegas)
+
+
+@pytest.mark.parametrize("bad", [np.inf, -np.inf, np.nan])
+def test_non_finite_velocity_is_reported(bad):
+    sim = dense_gas(n_side=4)
+    sim.run(steps=5)
+    sim._v[3, 1] = bad  # past the setter, which refuses it: the engine's own check
+    with pytest.raises(basalseis.SimulationError, match="non-finite") as info:
+        sim.run(steps=10)
+    assert info.value.particle == 3
+
+
 _DETERMINISM = """
 import numpy as np, sys
 sys.path.insert(0, {tests!r})

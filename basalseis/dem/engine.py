@@ -101,7 +101,7 @@ def _kick_drift_one(i, c, x, v, w, f, tq, invm, invi, gravity, dt, box, periodic
     w[i, 1] = w1
     w[i, 2] = w2
     total = x0 + x1 + x2 + v0 + v1 + v2 + w0 + w1 + w2
-    if not (total - total == 0.0):
+    if not abs(total) < np.inf:  # NaN or inf somewhere (fastmath folds total - total)
         _flag(bad, c, 1, i)
     if dt * dt * (v0 * v0 + v1 * v1 + v2 * v2) > half_skin2:
         _flag(bad, c, 4, i)

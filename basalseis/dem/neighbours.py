@@ -214,6 +214,20 @@ def _carry_history(start, nbr, old_start, old_nbr, old_hist, old_touch, hist, to
                     hist[k, 2] = 0.0
 
 
+@njit(**PARALLEL)
+def overlapping(x, radius, start, nbr, box, periodic, touch):
+    """``touch[k]`` = listed pair ``k`` overlaps at the positions ``x``."""
+    hbox = half_box(box, periodic)
+    for i in prange(start.shape[0] - 1):
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            d0 = min_image(x[j, 0] - x[i, 0], box[0], hbox[0])
+            d1 = min_image(x[j, 1] - x[i, 1], box[1], hbox[1])
+            d2 = min_image(x[j, 2] - x[i, 2], box[2], hbox[2])
+            rsum = radius[i] + radius[j]
+            touch[k] = d0 * d0 + d1 * d1 + d2 * d2 < rsum * rsum
+
+
 @njit(**SERIAL)
 def build(x, radius, fixed, box, periodic, ncell, skin, old_start, old_nbr, old_hist,
           old_touch, frictional):

@@ -8,7 +8,7 @@ from ..errors import SimulationError
 from . import engine
 from . import fluid as fluid_kernels
 from .material import Material
-from .neighbours import build, cells_for
+from .neighbours import build, cells_for, overlapping
 from .plates import RIGID_SIZE
 
 _AXES = {"x": 0, "y": 1, "z": 2}
@@ -722,13 +722,10 @@ class System:
 
         After a step this is what the contact flags hold, so it rebuilds them
         for a checkpoint written before they existed."""
-        i = np.repeat(np.arange(self.n_particles), np.diff(self._start))
-        j = self._nbr.astype(np.int64)
-        d = self._x[j] - self._x[i]
-        for a in range(3):
-            if self.periodic[a]:
-                d[:, a] -= self.box[a] * np.rint(d[:, a] / self.box[a])
-        return np.linalg.norm(d, axis=1) < self._radius[i] + self._radius[j]
+        touch = np.zeros(len(self._nbr), np.bool_)
+        overlapping(self._x, self._radius, self._start, self._nbr, self.box, self.periodic,
+                    touch)
+        return touch
 
     def _check_fluid_state(self, state):
         """A wet state needs this system's fluid, a dry one no fluid."""
