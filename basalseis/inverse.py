@@ -129,6 +129,8 @@ class RegimeEstimate:
     psd : xarray.DataArray or None
         :func:`from_trace` only: the recovered force PSD on the table's plate
         (``plate_grains`` d^2), log-binned over the band (N^2/Hz).
+    scene : str
+        The table rows compared with: "shear_cell" or "inclined_chute".
     """
 
     inertial_number: object
@@ -146,6 +148,7 @@ class RegimeEstimate:
     metrics: tuple
     notes: tuple = ()
     psd: xr.DataArray | None = None
+    scene: str = "shear_cell"
 
     def to_dataset(self):
         """The estimate as an ``xarray.Dataset`` (dims ``observation``, ``bound``, ``regime``)."""
@@ -163,7 +166,7 @@ class RegimeEstimate:
             **{name: (dims, flat(getattr(self, name)), {"long_name": f"flag: {name.replace('_', ' ')}"})
                for name in ("outside_table", "ambiguous", "undecidable", "missing")},
         }, coords={"bound": ["lower", "upper"], "regime_name": list(REGIMES)},
-            attrs={"metrics": ", ".join(self.metrics), "notes": " ".join(self.notes),
+            attrs={"metrics": ", ".join(self.metrics), "notes": " ".join(self.notes), "scene": self.scene,
                    "band": "seed definitions" if self.band is None else f"{self.band[0]:g}-{self.band[1]:g} Hz"})
 
     def __str__(self):
@@ -264,7 +267,7 @@ def _credible_set(post, level, step):
 
 
 def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, density=1050.0, band=None,
-                 table=None, *, area=None, level=0.68, max_interval=0.5):
+                 table=None, *, scene="shear_cell", area=None, level=0.68, max_interval=0.5):
     """Inertial number and regime of a flow from its basal-force metrics.
 
     Parameters
@@ -289,6 +292,14 @@ def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, 
         band in f tau_p (:func:`basalseis.regime_table.band_metrics`).
     table : xarray.Dataset, str or path, optional
         The regime table; default the shipped one.
+    scene : str
+        Which of the table's flow configurations to compare with:
+        ``"shear_cell"`` (default: a confined bed sheared under a constant
+        normal stress) or ``"inclined_chute"`` (``"chute"``: a free-surface
+        flow down a slope). The two do not share one trend
+        (:func:`basalseis.regime_table.scene_rows`); the shipped table's
+        chute rows span I of about 1e-2 to 3e-2 only, so outside that an
+        observation compared with chutes is flagged ``outside_table``.
     area : float or array_like, optional
         Area (m^2) the observed force was summed over. Lambda of
         uncorrelated forcing falls as 1/area, so it is compared as
@@ -311,8 +322,9 @@ def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, 
         No diameter, or neither metric.
     ValueError
         A diameter, density or stiffness outside its physical range (the
-        message says which unit is expected), a DataArray in other units, or
-        a band outside the table's spectra.
+        message says which unit is expected), a DataArray in other units, a
+        band outside the table's spectra, or a ``scene`` the table holds
+        fewer than two rows of.
 
     Examples
     --------
@@ -336,7 +348,7 @@ def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, 
     if not 0.0 < float(level) < 1.0:
         raise ValueError(f"level must lie in (0, 1); got {level!r}")
     band = _check_band(band)
-    tab = regime_table.load_table(table)
+    tab = regime_table.scene_rows(regime_table.load_table(table), scene)
     grains = float(tab.attrs["plate_grains"])
     a = None if area is None else _parameter(area, "area", "m2", 1e-12, 1e12, "areas are in m^2")
     nan = np.float64(np.nan)
@@ -415,7 +427,7 @@ def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, 
         outside_table=shaped(flags["outside_table"]), ambiguous=shaped(flags["ambiguous"]),
         undecidable=shaped(flags["undecidable"]), missing=shaped(missing),
         fluctuation=shaped(lam_out), scaled_mean_frequency=shaped(np.where(fm > 0, fm * tau, np.nan)),
-        band=band, particle_timescale=shaped(tau), metrics=metrics, notes=notes)
+        band=band, particle_timescale=shaped(tau), metrics=metrics, notes=notes, scene=tab.attrs["scene"])
 
 
 def _notes(has_lam, has_f, flags, missing, band, max_interval):
@@ -487,7 +499,8 @@ def _response(trace, inventory):
 
 
 def from_trace(stream, inventory, green, footprint_area, diameter, band=None, *, kn=None, density=1050.0,
-               normal_stress=None, table=None, water_level=1e-3, window="hann", level=0.68, max_interval=0.5):
+               normal_stress=None, table=None, scene="shear_cell", water_level=1e-3, window="hann", level=0.68,
+               max_interval=0.5):
     """Inertial number and regime of a flow from a seismogram.
 
     1. Deconvolve: with Y the windowed spectrum of the vertical trace and
@@ -532,6 +545,9 @@ def from_trace(stream, inventory, green, footprint_area, diameter, band=None, *,
         Lambda over the band is used too.
     table : xarray.Dataset, str or path, optional
         The regime table; default the shipped one.
+    scene : str
+        The table's flow configuration to compare with, as in
+        :func:`infer_regime`; default ``"shear_cell"``.
     water_level : float
         lambda / max|T| in the band (dimensionless), > 0; default 1e-3 (60 dB).
     window : str
@@ -609,7 +625,7 @@ def from_trace(stream, inventory, green, footprint_area, diameter, band=None, *,
     estimate = infer_regime(
         fluctuation=float(metrics["fluctuation"][0]) if normal_stress is not None else None,
         mean_frequency=float(metrics["mean_frequency"][0]), diameter=d, kn=kn, density=density, band=band,
-        table=tab, level=level, max_interval=max_interval)
+        table=tab, scene=scene, level=level, max_interval=max_interval)
     assumption = upscale.forcing_assumption(estimate.inertial_number if np.isfinite(estimate.inertial_number)
                                             else None, stacklevel=2)
     keep = (up > band[0]) & (low < band[1]) & (bandwidth > 0)

@@ -537,8 +537,9 @@ def phase_space_table(table=None, estimate=None, *, band=None, timescale=None,
     """The regime table's phase space: (a) Lambda(I) and (b) f_mean tau_p(I), with an estimate.
 
     Each row of the table is a point (colour: grain diameter; marker: scene),
-    the line and band are the trend and scatter :func:`basalseis.inverse.infer_regime`
-    inverts (:func:`basalseis.regime_table.trend`), the dashed lines the
+    the lines and bands are the trends and scatters :func:`basalseis.inverse.infer_regime`
+    inverts (:func:`basalseis.regime_table.trend`), one per flow configuration
+    (shear cells and chutes do not share one trend), the dashed lines the
     regime boundaries with the regimes named above. An estimate is drawn as
     a star at its best I and the observed metric, with its interval as a
     horizontal error bar. Lambda is drawn on the table's reference plate
@@ -596,19 +597,25 @@ def phase_space_table(table=None, estimate=None, *, band=None, timescale=None,
     diameters = np.unique(tab["diameter"].values)
     colours = {d: mpl.colormaps["tab10"](i % 10) for i, d in enumerate(diameters)}
     x = np.log10(inertial)
-    grid = np.linspace(np.nanmin(x), np.nanmax(x), 200)
+    scenes = [k for k in regime_table.SCENES if k in tab["scene"].values] + sorted(
+        set(tab["scene"].values.astype(str)) - set(regime_table.SCENES))
     for ax, (values, ylabel, name), letter in zip(axes, panels, "ab"):
         for d in diameters:
-            for scene in np.unique(tab["scene"].values):
+            for scene in scenes:
                 sel = (tab["diameter"].values == d) & (tab["scene"].values == scene)
                 if sel.any():
                     ax.scatter(inertial[sel], values[sel], color=colours[d], marker=_SCENE_MARKERS.get(scene, "s"),
                                label=f"{scene.replace('_', ' ')}, d = {d * 1e3:g} mm", zorder=3)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            mean, scatter = regime_table.trend(x, np.log10(values), grid)
-        ax.plot(10**grid, 10**mean, color="0.2", lw=1.2, label="trend", zorder=2)
-        ax.fill_between(10**grid, 10 ** (mean - scatter), 10 ** (mean + scatter), color="0.2", alpha=0.15,
-                        lw=0, zorder=1)
+        for scene, shade in zip(scenes, ("0.2", "C5", "C6")):
+            sel = tab["scene"].values == scene
+            if sel.sum() < 2:
+                continue
+            span = np.linspace(np.nanmin(x[sel]), np.nanmax(x[sel]), 200)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                mean, scatter = regime_table.trend(x[sel], np.log10(values[sel]), span)
+            ax.plot(10**span, 10**mean, color=shade, lw=1.2, label=f"trend, {scene.replace('_', ' ')}", zorder=2)
+            ax.fill_between(10**span, 10 ** (mean - scatter), 10 ** (mean + scatter), color=shade, alpha=0.15,
+                            lw=0, zorder=1)
         if estimate is not None:
             best = np.atleast_1d(np.asarray(estimate.inertial_number, dtype=float)).ravel()
             ends = np.asarray(estimate.interval, dtype=float).reshape(-1, 2)

@@ -64,8 +64,8 @@ import xarray as xr
 
 from . import __version__, schemas, spectra
 
-__all__ = ["REGIMES", "REGIME_BOUNDARIES", "BINS_PER_DECADE", "VARIABLES", "regime_of", "build_table",
-           "load_table", "validate_table", "band_metrics", "trend"]
+__all__ = ["REGIMES", "REGIME_BOUNDARIES", "BINS_PER_DECADE", "VARIABLES", "SCENES", "regime_of", "scene_rows",
+           "build_table", "load_table", "validate_table", "band_metrics", "trend"]
 
 #: The seed's four regimes (Fig. PHSSPC), in order of increasing I.
 REGIMES = ("quasi-static", "intermediate", "transitional", "collisional")
@@ -392,6 +392,52 @@ def validate_table(table):
                         f"{type(table).__name__}")
     schemas.check(schemas.jsonable(table.to_dict(data=False)), "regime_table", source="regime table")
     return table
+
+
+#: Flow configurations of the rows, and the names accepted for them.
+SCENES = ("shear_cell", "inclined_chute")
+_SCENE_ALIASES = {"shear_cell": "shear_cell", "shear cell": "shear_cell", "inclined_chute": "inclined_chute",
+                  "chute": "inclined_chute"}
+
+
+def scene_rows(table, scene):
+    """The rows of one flow configuration.
+
+    Shear cells (a confined bed under a top plate at constant pressure) and
+    inclined chutes (a free surface, gravity-driven) do not collapse onto one
+    trend: at equal I the reduced chute's Lambda A / d^2 is 1.9-2.7 times and
+    its f_mean tau_p 1.3-1.4 times the shear cells' (README, "Regime
+    inference"). So the inverse compares an observation with the rows of the
+    configuration it names.
+
+    Parameters
+    ----------
+    table : xarray.Dataset
+        A regime table.
+    scene : str
+        ``"shear_cell"`` or ``"inclined_chute"`` (also ``"chute"``).
+
+    Returns
+    -------
+    xarray.Dataset
+        The table's rows of that configuration, ``attrs["scene"]`` set.
+
+    Raises
+    ------
+    ValueError
+        An unknown configuration, or one with fewer than two rows in the table.
+    """
+    kind = _SCENE_ALIASES.get(str(scene).strip().lower()) if isinstance(scene, str) else None
+    if kind is None:
+        raise ValueError(f"scene must be one of {', '.join(SCENES)} (or 'chute'); got {scene!r}")
+    values = table["scene"].values.astype(str)
+    held = {k: int((values == k).sum()) for k in np.unique(values)}
+    if held.get(kind, 0) < 2:
+        have = ", ".join(f"{k} ({n} rows)" for k, n in held.items()) or "no rows"
+        raise ValueError(f"scene={kind!r}: the regime table holds fewer than two rows of it; it holds {have}")
+    rows = table.isel(run=np.flatnonzero(values == kind))
+    rows.attrs["scene"] = kind
+    return rows
 
 
 def load_table(table=None):

@@ -31,6 +31,8 @@ import time
 import warnings
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parent.parent
 #: Particle-steps per second of one core on the small cell (benchmarks/scene_cost.py, 2-core machine).
 RATE = 6.7e6
@@ -114,17 +116,19 @@ def main():
                          errors="warn", **{k: v for k, v in held.items() if k != "store"})
             held_runs.update(sweeps.open_runs(held["store"]))
         check = regime_table.build_table(held_runs, include_unsteady=args.include_unsteady)
-        estimate = basalseis.infer_regime(check["fluctuation"].values, check["mean_frequency"].values,
-                                          diameter=check["diameter"].values, kn=check["kn"].values,
-                                          density=check["density"].values, table=table)
         print("| run | I (coarse-grained) | I inferred | 68 % interval | regime | flags |")
         print("|---|---|---|---|---|---|")
-        for i, rid in enumerate(check["run"].values):
-            flags = [n for n in ("outside_table", "ambiguous", "undecidable")
-                     if bool(getattr(estimate, n)[i])]
-            lo, hi = estimate.interval[i]
-            print(f"| {rid} | {float(check['inertial_number'][i]):.3g} | {estimate.inertial_number[i]:.3g} | "
-                  f"{lo:.3g} to {hi:.3g} | {estimate.regime[i]} | {', '.join(flags)} |")
+        for scene in np.unique(check["scene"].values):
+            rows = check.isel(run=np.flatnonzero(check["scene"].values == scene))
+            estimate = basalseis.infer_regime(rows["fluctuation"].values, rows["mean_frequency"].values,
+                                              diameter=rows["diameter"].values, kn=rows["kn"].values,
+                                              density=rows["density"].values, table=table, scene=str(scene))
+            for i, rid in enumerate(rows["run"].values):
+                flags = [n for n in ("outside_table", "ambiguous", "undecidable")
+                         if bool(getattr(estimate, n)[i])]
+                lo, hi = estimate.interval[i]
+                print(f"| {rid} | {float(rows['inertial_number'][i]):.3g} | {estimate.inertial_number[i]:.3g} | "
+                      f"{lo:.3g} to {hi:.3g} | {estimate.regime[i]} | {', '.join(flags)} |")
 
 
 if __name__ == "__main__":

@@ -423,3 +423,81 @@ def test_phase_space_figure_draws_the_table_and_the_estimate(table):
     assert vertical == list(regime_table.REGIME_BOUNDARIES)
     assert {t.get_text() for t in ax_lam.texts} >= set(regime_table.REGIMES)
     assert ax_lam.get_xlabel() == "Inertial number I [1]" and ax_lam.get_ylabel().endswith("[1]")
+
+
+# --------------------------------------------------------------------------
+# Flow configurations: shear cells and chutes keep their own trends
+# --------------------------------------------------------------------------
+CHUTE_I = np.logspace(np.log10(5e-3), np.log10(6e-2), 9)
+
+
+def chute_run(inertial, seed):
+    """A synthetic chute 'run': the shear cell's spectrum with Lambda 2.3x and the corner
+    1.35x higher at equal I, as measured on the reduced chute (README, Regime inference)."""
+    ds = run(inertial, seed + 100)
+    mean = float(ds["force_y"].mean())
+    fluct = ds["force_y"].values - mean
+    d = ds.attrs["diameter"]
+    tau = spectra.particle_timescale(d, 2e8 * d, RHO)
+    fs = ds.attrs["sample_rate"]
+    fc = 1.35 * 6000.0 * inertial**0.8 * TAU5 / tau
+    rng = np.random.default_rng([seed, 99, int(round(1e6 * math.log10(inertial) + 1e7))])
+    n = fluct.size
+    f = np.fft.rfftfreq(n, 1 / fs)
+    x = np.fft.irfft(np.fft.rfft(rng.standard_normal(n)) / (1.0 + (f / fc) ** 2), n)
+    lam = 2.3 * 10 ** (log_lambda(math.log10(inertial)) + 0.04 * rng.standard_normal())
+    x *= math.sqrt(lam) * mean / x.std()
+    attrs = {k: v for k, v in ds.attrs.items() if k not in ("wall_velocity", "pressure")}
+    attrs.update(scene="inclined_chute", angle=20.0 + 100 * inertial, height=20.0)
+    return ds.assign(force_y=("time", mean + x, ds["force_y"].attrs)).assign_attrs(attrs)
+
+
+@pytest.fixture(scope="module")
+def mixed_table():
+    runs = {f"r{i}": run(I, s, d) for i, (d, I, s) in
+            enumerate((d, I, s) for d in (0.005, 0.0005) for I in TABLE_I for s in (0, 1))}
+    runs.update({f"c{i}": chute_run(I, s) for i, (I, s) in enumerate((I, s) for I in CHUTE_I for s in (0, 1))})
+    return regime_table.build_table(runs)
+
+
+def test_chute_observations_are_compared_with_the_chute_rows(mixed_table):
+    """A held-out chute at I = 1.5e-2 is found within 1.3x among the chute rows; read
+    against the shear cells its 2.3x larger Lambda and 1.35x higher f_mean make it
+    look like a faster flow, off by more than 1.5x."""
+    lam, fmean = seed_metrics(chute_run(1.5e-2, 7))
+    chute = basalseis.infer_regime(lam, fmean, diameter=0.005, table=mixed_table, scene="chute")
+    cell = basalseis.infer_regime(lam, fmean, diameter=0.005, table=mixed_table, scene="shear_cell")
+    assert chute.scene == "inclined_chute" and cell.scene == "shear_cell"
+    assert factor(chute.inertial_number, 1.5e-2) < 1.3
+    assert chute.regime == "transitional" and not chute.outside_table
+    assert cell.inertial_number > 1.5 * 1.5e-2
+    assert chute.to_dataset().attrs["scene"] == "inclined_chute"
+    # the shear-cell estimate of a shear-cell run does not change when chutes join the table
+    lam, fmean = seed_metrics(run(3e-3, 7))
+    alone = basalseis.infer_regime(lam, fmean, diameter=0.005, table=mixed_table.isel(
+        run=np.flatnonzero(mixed_table["scene"].values == "shear_cell")))
+    mixed = basalseis.infer_regime(lam, fmean, diameter=0.005, table=mixed_table)
+    assert mixed.inertial_number == alone.inertial_number
+
+
+def test_a_chute_observation_outside_the_chute_rows_is_flagged(mixed_table):
+    lam, fmean = seed_metrics(chute_run(0.3, 7))
+    est = basalseis.infer_regime(lam, fmean, diameter=0.005, table=mixed_table, scene="inclined_chute")
+    assert est.outside_table
+
+
+@pytest.mark.parametrize("scene, match", [("funnel", "scene must be one of"),
+                                          ("chute", r"shear_cell \(100 rows\)")])
+def test_unknown_or_missing_scene_is_a_clear_error(table, scene, match):
+    lam, fmean = seed_metrics(run(3e-3, 7))
+    with pytest.raises(ValueError, match=match):
+        basalseis.infer_regime(lam, fmean, diameter=0.005, table=table, scene=scene)
+
+
+def test_phase_space_figure_draws_a_trend_per_scene(mixed_table):
+    fig = plot.phase_space_table(mixed_table)
+    labels = [line.get_label() for line in fig.axes[1].get_lines()]
+    assert "trend, shear cell" in labels and "trend, inclined chute" in labels
+    chute_trend = [line for line in fig.axes[1].get_lines() if line.get_label() == "trend, inclined chute"][0]
+    xs = chute_trend.get_xdata()
+    assert xs.min() == pytest.approx(CHUTE_I.min(), rel=0.3) and xs.max() == pytest.approx(CHUTE_I.max(), rel=0.3)

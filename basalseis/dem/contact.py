@@ -25,8 +25,10 @@ Conventions (one contact between particle ``i`` and ``j``, or ``i`` and a wall):
   discarded.  (The flag replaces a geometric test on every pair out of
   contact; it is carried across list rebuilds like the history.)
 * Tangential history (Cundall & Strack 1979): the spring displacement ``xi``
-  is rotated into the current tangent plane (keeping its length, as LAMMPS'
-  ``gran/hooke/history`` does), incremented by ``v_t dt``, and
+  is rotated into the current tangent plane keeping its length (as LAMMPS'
+  ``granular`` pair style does; ``gran/hooke/history`` only projects it, which
+  shortens it at second order in the normal's tilt per step), incremented by
+  ``v_t dt``, and
   ``F_t = -kt xi - eta_t v_t``.  If ``|F_t| > mu |F_n|`` the force is scaled
   to the cap and the spring is reset to match it,
   ``xi = -(F_t + eta_t v_t) / kt`` (MFiX / LAMMPS convention, ``F_n``
