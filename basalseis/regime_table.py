@@ -285,9 +285,12 @@ def build_table(runs, *, component="force_y", bins_per_decade=BINS_PER_DECADE, i
         the basal normal force (N).
     bins_per_decade : int
         Logarithmic bins per decade of the tabulated PSDs, >= 1; default 10.
-    include_unsteady : bool
+    include_unsteady : bool or sequence of str
         Keep runs whose ``attrs["steady"]`` is 0 (they never passed the
-        stationarity test); default False drops them with a warning.
+        stationarity test): True for all, or the scene kinds whose unsteady
+        runs are kept (e.g. ``("shear_cell",)``: a shear cell that is still
+        compacting slowly is kept, a chute that is stopping or accelerating
+        is not); default False drops them all with a warning.
     blocks : int
         Blocks for the standard errors of :func:`basalseis.rheology`.
     source : str, optional
@@ -317,9 +320,18 @@ def build_table(runs, *, component="force_y", bins_per_decade=BINS_PER_DECADE, i
         raise ValueError(f"bins_per_decade must be an integer >= 1; got {bins_per_decade!r}")
     if source is None:
         source = os.fspath(runs) if isinstance(runs, (str, os.PathLike)) else "run datasets"
+    if isinstance(include_unsteady, (bool, np.bool_)):
+        keep_unsteady = (lambda kind: bool(include_unsteady))
+    elif isinstance(include_unsteady, str) or not all(isinstance(k, str) for k in include_unsteady):
+        raise TypeError(f"include_unsteady must be a bool or a sequence of scene kinds such as "
+                        f"('shear_cell',); got {include_unsteady!r}")
+    else:
+        kinds = {_SCENE_ALIASES.get(k.strip().lower(), k) for k in include_unsteady}
+        keep_unsteady = kinds.__contains__
     rows, spectra_ = [], []
     for rid, ds in _runs(runs):
-        if not include_unsteady and int(ds.attrs.get("steady", 1)) == 0:
+        kind = str(ds.attrs.get("scene", ds.attrs.get("kind", "unknown")))
+        if int(ds.attrs.get("steady", 1)) == 0 and not keep_unsteady(kind):
             warnings.warn(f"run {rid} never passed the stationarity test (attrs['steady'] = 0): left out "
                           f"of the table (include_unsteady=True keeps it)", RuntimeWarning, stacklevel=2)
             continue

@@ -63,8 +63,9 @@ def main():
     parser.add_argument("--workers", type=int, default=None, help="LocalCluster workers (default: one per core)")
     parser.add_argument("--holdout", nargs="+", help="sweep files of runs not in the table, for the round trip")
     parser.add_argument("--dry-run", action="store_true", help="list the runs and their cost, run nothing")
-    parser.add_argument("--include-unsteady", action="store_true",
-                        help="keep runs that did not pass the stationarity test within max_blocks")
+    parser.add_argument("--include-unsteady", nargs="*", metavar="KIND", default=None,
+                        help="keep runs that did not pass the stationarity test within max_blocks: all of "
+                             "them, or those of the scene kinds named (e.g. shear_cell)")
     args = parser.parse_args()
 
     import basalseis
@@ -98,7 +99,8 @@ def main():
         sweeps.sweep(cells, store, client=args.scheduler, n_workers=args.workers, errors="warn", **settings)
         runs.update(sweeps.open_runs(store))
         sources.append(f"{os.path.relpath(path, ROOT)} ({len(cells)} runs of {duration:g} s at {rate:g} Hz)")
-    table = regime_table.build_table(runs, include_unsteady=args.include_unsteady, source="; ".join(sources))
+    unsteady = False if args.include_unsteady is None else (args.include_unsteady or True)
+    table = regime_table.build_table(runs, include_unsteady=unsteady, source="; ".join(sources))
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     table.to_netcdf(args.out)
     print(f"{table.sizes['run']} rows -> {args.out} ({(time.perf_counter() - start) / 3600:.2f} h)")
@@ -115,7 +117,7 @@ def main():
             sweeps.sweep(held.pop("scenes"), held["store"], client=args.scheduler, n_workers=args.workers,
                          errors="warn", **{k: v for k, v in held.items() if k != "store"})
             held_runs.update(sweeps.open_runs(held["store"]))
-        check = regime_table.build_table(held_runs, include_unsteady=args.include_unsteady)
+        check = regime_table.build_table(held_runs, include_unsteady=unsteady)
         print("| run | I (coarse-grained) | I inferred | 68 % interval | regime | flags |")
         print("|---|---|---|---|---|---|")
         for scene in np.unique(check["scene"].values):

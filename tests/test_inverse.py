@@ -383,6 +383,20 @@ def test_unsteady_runs_are_left_out(table):
             regime_table.build_table([ds])
 
 
+def test_unsteady_runs_kept_by_scene_kind():
+    cell, chute = run(1e-2, 3), chute_run(1e-2, 3)
+    cell.attrs["steady"] = chute.attrs["steady"] = 0
+    steady = run(3e-2, 3)
+    with pytest.warns(RuntimeWarning, match="stationarity"):
+        kept = regime_table.build_table({"cell": cell, "chute": chute, "steady": steady},
+                                        include_unsteady=("shear_cell",))
+    assert sorted(kept["run"].values) == ["cell", "steady"]
+    both = regime_table.build_table({"cell": cell, "chute": chute}, include_unsteady=True)
+    assert sorted(both["scene"].values) == ["inclined_chute", "shear_cell"]
+    with pytest.raises(TypeError, match="include_unsteady"):
+        regime_table.build_table([cell], include_unsteady="shear_cell")
+
+
 def test_shipped_table_loads_or_says_how_to_build_it():
     try:
         tab = regime_table.load_table()
