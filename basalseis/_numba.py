@@ -9,21 +9,28 @@ changing them, clear the ``__pycache__`` ``*.nbi``/``*.nbc`` files.
 import os
 
 # Numba's OpenMP threading layer: how a worker waits between parallel regions.
-# The engine opens two parallel regions per time step.  A worker that sleeps
-# at once (OMP_WAIT_POLICY=PASSIVE) costs a futex wake-up at every region:
-# on this project's 2-core machine the 37k-sphere bed ran at 9.8e6
-# particle-steps/s on 2 threads that way, against 12.1e6 with a short spin.
-# A worker that spins without bound (ACTIVE, or libgomp's default of 300 000
-# spins) stalls badly when another process holds a core.  So unless the user
-# chose a policy, workers spin for GOMP_SPINCOUNT = 10 000 iterations (tens
-# of microseconds, enough to bridge the serial gap between two regions) and
-# then sleep: measured with one busy process on the other core, 5 % slower than
-# PASSIVE; with two, 11 % (PASSIVE is 24 % slower when the cores are free).
-# Set OMP_WAIT_POLICY or GOMP_SPINCOUNT before importing basalseis to
-# override.  (Read when libgomp starts, i.e. at the first parallel kernel call,
-# so this must run before it.)
-if "OMP_WAIT_POLICY" not in os.environ:
-    os.environ.setdefault("GOMP_SPINCOUNT", "10000")
+# The engine opens two parallel regions per time step.  Measured on this
+# project's 2-core machine (README, "The DEM engine"):
+#
+# * cores free: a worker that sleeps at once (OMP_WAIT_POLICY=PASSIVE) costs a
+#   futex wake-up at every region; the 37k-sphere bed ran at 9.8e6
+#   particle-steps/s on 2 threads that way, 12.1e6 with a short spin
+#   (GOMP_SPINCOUNT=10000, policy unset), and a 1 000-sphere bed gains from a
+#   second thread only with the spin;
+# * one other busy process: spinning workers stall each barrier while the
+#   thread they wait for is descheduled.  A 512-sphere gas on 2 threads took
+#   75 us per step spinning, 23 passive and 15 on one thread; a 5 832-sphere
+#   gas 420, 176 and 140 us; our test suite ran 5x slower.
+#
+# So by default workers sleep (PASSIVE) and small systems run on one thread
+# (``basalseis.dem.system.PARALLEL_MIN_PARTICLES``).  On a machine you have to
+# yourself, set GOMP_SPINCOUNT=10000 before importing basalseis: the policy is
+# then left unset (bounded spin) and systems from 500 particles use all
+# threads.  An OMP_WAIT_POLICY you set is kept.  (Read when libgomp starts,
+# i.e. at the first parallel kernel call, so this must run before it.)
+SPIN = "GOMP_SPINCOUNT" in os.environ and "OMP_WAIT_POLICY" not in os.environ
+if "GOMP_SPINCOUNT" not in os.environ:
+    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 import numba  # noqa: E402
 

@@ -49,12 +49,14 @@ sqrt(2) x basalseis' c_e sqrt(m kn); basalseis' dashpots use velocities
 predicted at t + dt and it corrects the impulse at contact onset/end
 (``basalseis.dem.contact``), LAMMPS uses the half-step velocities.
 
-Thread wake-up: with the default (unset) ``OMP_WAIT_POLICY``, Numba's OpenMP
-workers sleep between the several parallel regions of each step; on these
-VMs that made the 1k bed *slower* on 2 threads than on 1 (4.4 vs 6.3
-Mpart-steps/s, CPU time / wall 1.16).  ``--omp-wait-policy active`` gave 11.4
-there on an idle machine, but 2-7x less than the default as soon as another
-process held a core.  The table uses the default unless the option is given.
+Thread wake-up: by default basalseis' OpenMP workers sleep between the two
+parallel regions of each step (``OMP_WAIT_POLICY=PASSIVE``, set by
+``basalseis._numba``), and systems under 5 000 particles run on one thread.
+``--spin 10000`` runs the workers with the opt-in bounded spin instead
+(``GOMP_SPINCOUNT=10000``, policy unset; systems from 500 particles then use
+both threads): 24 % faster on 2 free cores for the 37k bed, much slower when
+another process holds a core (``basalseis._numba``).  ``--omp-wait-policy
+active`` spins without bound.
 
 CPU contention: the machine may be shared.  Numba's OpenMP threads and
 MPICH's busy-polling ranks slow down by large factors when another process
@@ -378,12 +380,15 @@ def run_lammps(bed, data_path, ranks, steps, warmup, repeat, lmp, mpirun, env, t
 # ----------------------------------------------------------------------------
 # driver
 # ----------------------------------------------------------------------------
-def run_basalseis(bed_path, threads, steps, warmup, repeat, timeout, wait_policy=None):
+def run_basalseis(bed_path, threads, steps, warmup, repeat, timeout, wait_policy=None, spin=None):
     env = dict(os.environ)
     env["NUMBA_NUM_THREADS"] = str(threads)
     env["OMP_NUM_THREADS"] = "1"
     if wait_policy:
         env["OMP_WAIT_POLICY"] = wait_policy
+    if spin:
+        env["GOMP_SPINCOUNT"] = str(spin)
+        env.pop("OMP_WAIT_POLICY", None)
     cmd = [sys.executable, os.path.abspath(__file__), "--worker", bed_path,
            "--steps", str(steps), "--warmup", str(warmup), "--repeat", str(repeat)]
     proc = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=timeout)
@@ -447,6 +452,9 @@ def main(argv=None):
                     help="set OMP_WAIT_POLICY for the basalseis workers (default: unset). "
                          "'active' helps small beds on an idle machine and hurts badly when "
                          "another process holds a core")
+    ap.add_argument("--spin", type=int, default=None, metavar="N",
+                    help="set GOMP_SPINCOUNT=N (policy unset) for the basalseis workers: the opt-in "
+                         "bounded spin of basalseis._numba (10000 there)")
     ap.add_argument("--json", default=None, help="write all results to this file")
     ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
@@ -479,7 +487,8 @@ def main(argv=None):
     t_start = time.perf_counter()
     print(f"# DEM throughput  (host {os.uname().nodename}, {os.cpu_count()} CPUs, "
           f"load {os.getloadavg()[0]:.2f}, OMP_WAIT_POLICY="
-          f"{args.omp_wait_policy or os.environ.get('OMP_WAIT_POLICY', 'unset')})", flush=True)
+          f"{args.omp_wait_policy or os.environ.get('OMP_WAIT_POLICY', 'unset')}"
+          f"{f', GOMP_SPINCOUNT={args.spin}' if args.spin else ''})", flush=True)
     results = []
     os.makedirs(args.cache, exist_ok=True)
     workdir = tempfile.mkdtemp(prefix="lammps-", dir=args.cache)
@@ -502,7 +511,7 @@ def main(argv=None):
             try:
                 row["basalseis"] = _with_retries(
                     lambda: run_basalseis(bed["path"], t, steps, warmup, args.repeat,
-                                          args.timeout, args.omp_wait_policy),
+                                          args.timeout, args.omp_wait_policy, args.spin),
                     args.retries, args.max_stall, f"basalseis {name} x{t}", t,
                     args.wait_idle)
                 b = row["basalseis"]

@@ -4,6 +4,7 @@ import math
 import numba
 import numpy as np
 
+from .. import _numba
 from ..errors import SimulationError
 from . import engine
 from . import fluid as fluid_kernels
@@ -18,12 +19,16 @@ OVERLAP_TOLERANCE = 0.01
 DEFAULT_SKIN = 0.1
 #: Systems with fewer particles run on one thread: below this size the two
 #: parallel regions per step cost more in thread wake-ups than they save.
-#: Measured on 2 cores with the bounded OpenMP spin of ``basalseis._numba``:
-#: a frictional dense gas of 125 spheres took 5.6 us per step on one thread
-#: and 8.2 on two, of 512 the same on both, of 1 000 25 against 20; the
-#: settled 1 000-sphere bed of ``benchmarks/`` ran at 1.0e7 and 1.5e7
-#: particle-steps/s.
-PARALLEL_MIN_PARTICLES = 500
+#: With sleeping OpenMP workers (the default, ``basalseis._numba``) a
+#: 1 000-sphere bed ran at 6.3e6 particle-steps/s on one thread and 4.4e6 on
+#: two.  With the opt-in bounded spin (``GOMP_SPINCOUNT``) the threshold is
+#: :data:`PARALLEL_MIN_PARTICLES_SPIN`.
+PARALLEL_MIN_PARTICLES = 5000
+#: The threshold with spinning workers, measured on 2 free cores: a frictional
+#: dense gas of 125 spheres took 5.6 us per step on one thread and 8.2 on two,
+#: of 512 the same on both, of 1 000 25 against 20; the settled 1 000-sphere bed
+#: of ``benchmarks/`` ran at 1.0e7 and 1.8e7 particle-steps/s.
+PARALLEL_MIN_PARTICLES_SPIN = 500
 
 
 def _vector3(name, value):
@@ -817,7 +822,7 @@ class System:
     # --- running --------------------------------------------------------------
     def _threads(self):
         """Threads this system runs on: all of Numba's, or one for small systems."""
-        if self.n_particles < PARALLEL_MIN_PARTICLES:
+        if self.n_particles < (PARALLEL_MIN_PARTICLES_SPIN if _numba.SPIN else PARALLEL_MIN_PARTICLES):
             return 1
         return numba.get_num_threads()
 
