@@ -4,7 +4,9 @@
 changing them, clear the ``__pycache__`` ``*.nbi``/``*.nbc`` files.
 
 ``fastmath`` allows reassociation and contraction (fused multiply-add) but not
-``nnan``/``ninf``: the blow-up checks rely on ``x != x`` for NaN.
+``nnan``/``ninf``: the blow-up checks rely on ``abs(total) < inf`` being false
+for a NaN or an infinity (reassociation folds ``total - total`` to 0, so that
+test would not do).
 """
 import os
 
@@ -28,7 +30,18 @@ import os
 # then left unset (bounded spin) and systems from 500 particles use all
 # threads.  An OMP_WAIT_POLICY you set is kept.  (Read when libgomp starts,
 # i.e. at the first parallel kernel call, so this must run before it.)
-SPIN = "GOMP_SPINCOUNT" in os.environ and "OMP_WAIT_POLICY" not in os.environ
+def _spins():
+    """Whether the user chose the bounded spin: GOMP_SPINCOUNT > 0, no policy."""
+    try:
+        count = int(os.environ.get("GOMP_SPINCOUNT", "0"))
+    except ValueError:
+        count = 1  # libgomp also takes suffixed counts such as "10k"
+    return count > 0 and "OMP_WAIT_POLICY" not in os.environ
+
+
+#: True when workers spin (see above); it also lowers the one-thread threshold,
+#: so a checkpoint resumes bit for bit only under the same setting.
+SPIN = _spins()
 if "GOMP_SPINCOUNT" not in os.environ:
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 

@@ -1,7 +1,8 @@
 """Round trip of the inverse from synthetic seismograms of held-out DEM runs.
 
-For every finished run of the given sweep stores (default: the held-out runs of
-the quick regime table, 5 mm and 0.5 mm), it
+For every finished shear-cell run of the given sweep stores (default: the
+held-out shear cells of the quick regime table, 5 mm and 0.5 mm, and the
+quasi-static one), it
 
 1. upscales the plate's normal force to a footprint of ``--footprint`` m^2
    (``basalseis.upscale.field_force``, uncorrelated forcing, seed Eq. P_sc);
@@ -32,7 +33,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 STORES = [ROOT / "scenes/sweeps/regime_table_quick_holdout",
-          ROOT / "scenes/sweeps/regime_table_quick_05mm_holdout"]
+          ROOT / "scenes/sweeps/regime_table_quick_05mm_holdout",
+          ROOT / "scenes/sweeps/regime_table_quick_qs_holdout"]
 
 
 def main():
@@ -60,6 +62,7 @@ def main():
             continue
         runs = sweep.open_runs(store)
         held = regime_table.build_table(runs, include_unsteady=True)
+        held = held.isel(run=[k for k, kind in enumerate(held["scene"].values) if kind == "shear_cell"])
         for k, rid in enumerate(held["run"].values):
             ds = runs[str(rid)].load()
             d = float(ds.attrs["diameter"])

@@ -422,6 +422,26 @@ def test_sweep_files_of_the_table_read():
     assert not table_ids & held
 
 
+def test_quick_sweep_files_of_the_shipped_table_and_their_holdouts_are_disjoint():
+    from pathlib import Path
+
+    folder = Path(__file__).resolve().parent.parent / "scenes" / "sweeps"
+    table = {"regime_table_quick.toml": 7, "regime_table_quick_05mm.toml": 7, "regime_table_quick_chute.toml": 7,
+             "regime_table_quick_qs.toml": 1, "regime_table_quick_05mm_qs.toml": 1}
+    held = {"regime_table_quick_holdout.toml": 3, "regime_table_quick_05mm_holdout.toml": 3,
+            "regime_table_quick_chute_holdout.toml": 2, "regime_table_quick_qs_holdout.toml": 1}
+    ids = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", scenes.SmallDomainWarning)
+        for group in (table, held):
+            for name, n in group.items():
+                settings = basalseis.sweep.read_sweep(folder / name)
+                assert len(settings["scenes"]) == n and settings["rheology"] is True
+                ids[name] = {basalseis.sweep.run_id(c) for c in settings["scenes"]}
+    in_table = set().union(*(ids[name] for name in table))
+    assert not in_table & set().union(*(ids[name] for name in held))
+
+
 def test_phase_space_figure_draws_the_table_and_the_estimate(table):
     lam, fmean = seed_metrics(run(3e-2, 7))
     est = basalseis.infer_regime(lam, fmean, diameter=0.005, table=table)

@@ -232,6 +232,40 @@ def test_state_without_contact_flags_resumes_the_same_run():
     np.testing.assert_array_equal(other.omegas, sim.omegas)
 
 
+def test_moving_a_contact_apart_drops_its_spring():
+    """Separating two touching grains with the positions setter drops their
+    tangential spring, so touching again starts from none (no tangential force
+    at rest).  Before the fix the old spring came back: 0.14 N here."""
+    mat = Material(D, 1050.0, friction=0.5)
+    sim = System(box=(0.05, 0.05, 0.05), gravity=(0, 0, 0), material=mat)
+    x0 = np.array([[0.02, 0.025, 0.025], [0.02 + 0.999 * D, 0.025, 0.025]])
+    sim.add_particles(x0, R, velocity=[[0, 0.1, 0], [0, -0.1, 0]])
+    sim.run(steps=5)
+    assert np.abs(sim._hist).max() > 0
+    apart = sim.positions
+    apart[1, 0] += 0.04 * D  # out of contact, inside the skin
+    sim.positions = apart
+    sim.velocities = np.zeros((2, 3))
+    sim.run(steps=5)
+    assert not sim._touch.any() and not np.abs(sim._hist).any()
+    sim.positions = x0
+    sim.velocities = np.zeros((2, 3))
+    sim.omegas = np.zeros((2, 3))  # no dashpot force either: only a spring could act
+    tangential = sim.forces[0] - np.dot(sim.forces[0], [1, 0, 0]) * np.array([1, 0, 0])
+    assert np.abs(tangential).max() == 0.0
+
+
+def test_positions_setter_wraps_periodic_axes():
+    sim = dense_gas(n_side=4)
+    x = sim.positions
+    x[0, 0] += 1.7 * sim.box[0]
+    sim.positions = x
+    assert 0.0 <= sim.positions[0, 0] < sim.box[0]
+    x[0, 0] = np.nextafter(0.0, -1.0)  # np.mod rounds it to the box length
+    sim.positions = x
+    assert sim.positions[0, 0] == 0.0
+
+
 @pytest.mark.parametrize("bad", [np.inf, -np.inf, np.nan])
 def test_non_finite_velocity_is_reported(bad):
     sim = dense_gas(n_side=4)

@@ -609,7 +609,10 @@ def evaluate_forces(x, v, w, f, tq, invm, invi, radius, fixed, gravity, box, per
                     start, nbr, hist, touch, rows, fbuf, tbuf, bounds, kn, c_e, kt, etat_ratio,
                     mu, frictional, wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
                     status):
-    """Forces and torques at the current state, without moving or advancing history."""
+    """Forces and torques at the current state, without moving or advancing history.
+
+    The springs of wall contacts that no longer overlap are cleared (pairs'
+    springs are cleared by :meth:`basalseis.dem.System._prepare`)."""
     nchunk = bounds.shape[0] - 1
     bad = np.zeros((nchunk, 2), np.int64)
     pair_forces(x, v, w, f, tq, radius, invm, invi, gravity, start, nbr, hist, touch, rows, fbuf,

@@ -26,8 +26,10 @@ def min_image(d, length, half):
 
     ``half`` is ``length / 2`` on a periodic axis and ``inf`` on another.
     Valid for ``|d| < 3 length / 2``, which holds for the difference of two
-    wrapped positions.  A compare instead of ``d - L rint(d / L)``: no
-    division in the pair loop (the same result except exactly at ``|d| = L/2``).
+    positions wrapped into the box (``add_particles``, the ``positions``
+    setter and the integrator all wrap).  A compare instead of
+    ``d - L rint(d / L)``: no division in the pair loop, and the same result
+    in that range.
     """
     if d > half:
         return d - length

@@ -220,14 +220,7 @@ class System:
             fx = fx.astype(np.bool_)
         v[fx] = 0.0
         w[fx] = 0.0
-        x = x.copy()
-        for a in range(3):
-            if self.periodic[a]:
-                x[:, a] = np.mod(x[:, a], self.box[a])
-            elif np.any((x[:, a] < 0) | (x[:, a] > self.box[a])):
-                bad = int(np.flatnonzero((x[:, a] < 0) | (x[:, a] > self.box[a]))[0])
-                raise ValueError(f"positions: particle {bad} lies outside the box along "
-                                 f"{'xyz'[a]} (allowed 0 to {self.box[a]:g} m)")
+        x = self._inside_box(x)
         mass = self.material.density * 4.0 / 3.0 * np.pi * r**3
         inertia = 0.4 * mass * r**2
         old_n = self.n_particles
@@ -340,8 +333,21 @@ class System:
     @positions.setter
     def positions(self, value):
         x = _per_particle("positions", value, self.n_particles, 3)
-        self._x[:] = x
+        self._x[:] = self._inside_box(x)
         self._dirty = True
+
+    def _inside_box(self, x):
+        """Positions wrapped on periodic axes; ValueError outside a closed axis."""
+        x = np.array(x, dtype=float)
+        for a in range(3):
+            if self.periodic[a]:
+                x[:, a] = np.mod(x[:, a], self.box[a])
+                x[x[:, a] >= self.box[a], a] = 0.0  # np.mod(-tiny, L) rounds to L
+            elif np.any((x[:, a] < 0) | (x[:, a] > self.box[a])):
+                bad = int(np.flatnonzero((x[:, a] < 0) | (x[:, a] > self.box[a]))[0])
+                raise ValueError(f"positions: particle {bad} lies outside the box along "
+                                 f"{'xyz'[a]} (allowed 0 to {self.box[a]:g} m)")
+        return x
 
     @property
     def velocities(self):
@@ -684,6 +690,9 @@ class System:
     def get_state(self):
         """Everything needed to continue this run bit for bit, as a dict of arrays.
 
+        Bit for bit on the same number of threads (and the same OpenMP spin
+        setting, which moves the one-thread threshold, ``basalseis._numba``).
+
         The neighbour list, tangential histories and the forces of the last
         step are included, so :meth:`set_state` resumes without re-evaluating
         anything (a fresh force evaluation would differ in the last bits).
@@ -703,6 +712,8 @@ class System:
                 setattr(self, name, np.array(state[name]))
         if "_touch" not in state:  # checkpoints before the contact flags
             self._touch = self._overlapping_pairs()
+            if self._hist.shape[0]:
+                self._hist[~self._touch] = 0.0
         if self._rigid.size < RIGID_SIZE:  # checkpoints before the slow-velocity damper
             self._rigid = np.concatenate([self._rigid, np.zeros(RIGID_SIZE - self._rigid.size)])
         time, step, rebuilds, dt = state["_scalars"]
@@ -849,8 +860,12 @@ class System:
             return
         self._check_geometry()
         self._rebuild()
-        # contact flags: "overlapped at the last force evaluation", which is now
+        # contact flags: "overlapped at the last force evaluation", which is now;
+        # a spring of a pair that no longer touches (moved by the positions
+        # setter) is dropped with it
         self._touch = self._overlapping_pairs()
+        if self._hist.shape[0]:
+            self._hist[~self._touch] = 0.0
         self._bounds = bounds
         self._rows = engine._row_chunks(self._start, nchunk)
         n = self.n_particles
