@@ -111,10 +111,10 @@ def test_top_plate_creep_stays_within_the_compaction_of_small_cells(small_run):
 def test_top_plate_does_not_drift(small_run):
     """The target of issue #3: once steady, the plate's trend over the record
     stays below 0.05 d.  Whether this fixture meets it is a matter of its
-    chaotic trajectory: 0.025 d before the engine's contact flags
-    (2026-12-13), 0.10 d after (the same physics, other round-off).  The
-    compaction above is the cause, so this stays a known failure until the
-    small cells stop compacting."""
+    chaotic trajectory: over three engine changes of 2026-12-13 (the same
+    physics, other round-off) it measured 0.025 d, then 0.10 d, then passed
+    again.  The compaction above is the cause, so this stays a known failure
+    until the small cells stop compacting."""
     cell, ds, _ = small_run
     assert abs(_plate_trend(ds)) < 0.05 * cell.diameter
 
