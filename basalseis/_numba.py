@@ -15,10 +15,10 @@ import os
 # project's 2-core machine (README, "The DEM engine"):
 #
 # * cores free: a worker that sleeps at once (OMP_WAIT_POLICY=PASSIVE) costs a
-#   futex wake-up at every region; the 37k-sphere bed ran at 9.8e6
-#   particle-steps/s on 2 threads that way, 12.1e6 with a short spin
-#   (GOMP_SPINCOUNT=10000, policy unset), and a 1 000-sphere bed gains from a
-#   second thread only with the spin;
+#   futex wake-up at every region; on 2 threads the 10k-sphere bed ran at
+#   1.20e7 particle-steps/s that way and 1.50e7 with a short spin
+#   (GOMP_SPINCOUNT=10000, policy unset), the 37k bed at 1.32e7 and 1.41e7,
+#   and a 1 000-sphere bed gains from a second thread only with the spin;
 # * one other busy process: spinning workers stall each barrier while the
 #   thread they wait for is descheduled.  A 512-sphere gas on 2 threads took
 #   75 us per step spinning, 23 passive and 15 on one thread; a 5 832-sphere

@@ -54,8 +54,8 @@ parallel regions of each step (``OMP_WAIT_POLICY=PASSIVE``, set by
 ``basalseis._numba``), and systems under 5 000 particles run on one thread.
 ``--spin 10000`` runs the workers with the opt-in bounded spin instead
 (``GOMP_SPINCOUNT=10000``, policy unset; systems from 500 particles then use
-both threads): 24 % faster on 2 free cores for the 37k bed, much slower when
-another process holds a core (``basalseis._numba``).  ``--omp-wait-policy
+both threads): 25 % faster on 2 free cores for the 10k bed, 7 % for the 37k
+bed, much slower when another process holds a core (``basalseis._numba``).  ``--omp-wait-policy
 active`` spins without bound.
 
 CPU contention: the machine may be shared.  Numba's OpenMP threads and

@@ -833,7 +833,8 @@ class System:
     # --- running --------------------------------------------------------------
     def _threads(self):
         """Threads this system runs on: all of Numba's, or one for small systems."""
-        if self.n_particles < (PARALLEL_MIN_PARTICLES_SPIN if _numba.SPIN else PARALLEL_MIN_PARTICLES):
+        smallest = PARALLEL_MIN_PARTICLES_SPIN if _numba.SPIN else PARALLEL_MIN_PARTICLES
+        if self.n_particles < smallest:
             return 1
         return numba.get_num_threads()
 
