@@ -166,8 +166,11 @@ def _demo(args):
         plate = infer_regime(fluctuation=lam, mean_frequency=fmean, diameter=d, kn=mat.kn,
                              density=mat.density, area=ds.attrs["plate_area"], table=table)
         _demo_estimate("from the plate's Lambda and f_mean", plate)
+        # the mean basal normal stress a field user would give (rho g h cos(slope)): here the
+        # confining pressure plus the bed's weight per area, i.e. the plate's mean load per area
+        stress = float(ds["force_y"].mean()) / float(ds.attrs["plate_area"])
         trace = from_trace(st, inv, green, footprint_area=DEMO_FOOTPRINT, diameter=d, kn=mat.kn,
-                           density=mat.density, normal_stress=cell.pressure, table=table)
+                           density=mat.density, normal_stress=stress, table=table)
         _demo_estimate("from the seismogram", trace)
     fig = plot.phase_space_table(table, plate)
     fig.savefig(out / "phase_space.png", dpi=120)

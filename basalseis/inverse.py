@@ -542,7 +542,11 @@ def from_trace(stream, inventory, green, footprint_area, diameter, band=None, *,
         As in :func:`infer_regime` (N/m; kg/m^3).
     normal_stress : float, optional
         Mean basal normal stress of the flow (Pa), rho g h cos(slope); with it
-        Lambda over the band is used too.
+        Lambda over the band is used too.  It is the whole load on the bed:
+        for a shear cell, the confining pressure *plus* the bed's weight per
+        area (the table's Lambda is over the plate's own mean force; the
+        small 5 mm cells' 310 Pa of grains on 2000 Pa, left out, would read
+        Lambda 33 % high and I up to 1.4x high).
     table : xarray.Dataset, str or path, optional
         The regime table; default the shipped one.
     scene : str

@@ -67,6 +67,9 @@ def main():
             ds = runs[str(rid)].load()
             d = float(ds.attrs["diameter"])
             true_i = float(held["inertial_number"][k])
+            # the mean basal normal stress: the confining pressure plus the bed's weight per area
+            # (8 d x 8 d x 10 d of 5 mm grains: 2000 + ~310 Pa), as a field user would take it
+            stress = float(ds["force_y"].mean()) / float(ds.attrs["plate_area"])
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", UncorrelatedForcingWarning)
                 field = field_force(ds, args.footprint, seed=0)
@@ -84,7 +87,7 @@ def main():
                     est = inverse.from_trace(st, inventory(st), green, footprint_area=args.footprint,
                                              diameter=d, band=use, kn=float(ds.attrs["kn"]),
                                              density=float(ds.attrs["density"]),
-                                             normal_stress=float(ds.attrs["pressure"]), table=table)
+                                             normal_stress=stress, table=table)
                     flags = [f for f in ("outside_table", "ambiguous", "undecidable") if getattr(est, f)]
                     lo, hi = est.interval
                     print(f"| {rid} | {d * 1e3:g} | {true_i:.3g} | {name} ({distance:g} m, {rate:g} Hz) | "

@@ -154,8 +154,11 @@ else:
         response = seismic.response.instrument_response("geophone-5hz", digitizer_gain=2**23 / 2.5,
                                                         sampling_rate=rate)
         st = seismic.synthesize(field, None, green, response=response, output="COUNTS", sampling_rate=rate)
+        # the mean basal normal stress (the field's rho g h cos(slope)): the cell's confining
+        # pressure plus its bed's weight per area, the plate's mean load per area
+        stress = float(ds["force_y"].mean()) / ds.attrs["plate_area"]
         trace = basalseis.inverse.from_trace(st, seismic.inventory(st), green, footprint_area=4.0, diameter=d,
-                                             kn=kn, density=rho, normal_stress=ds.attrs["pressure"],
+                                             kn=kn, density=rho, normal_stress=stress,
                                              table=table)
     show("from the seismogram", trace)
 
