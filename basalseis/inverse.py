@@ -232,19 +232,23 @@ def _table_metrics(table, band, timescale):
                 np.log10(lam * table["plate_area"].values / table["diameter"].values ** 2), np.log10(scaled))
 
 
-def _posterior(observed, rows_x, rows_metrics, grid):
-    """Log-likelihood (m, g) and chi-square minimum (m,) of m observations on the grid."""
+def _posterior(observed, rows_x, rows_metrics, grid, errors):
+    """Log-likelihood (m, g) and chi-square minimum (m,) of m observations on the grid.
+
+    ``errors`` holds each observation's own standard error per metric (decades, (m,)),
+    added in quadrature to the trend's scatter."""
     ll = np.zeros((observed[0].size, grid.size))
     chi2 = np.zeros((observed[0].size, grid.size))
     used = np.zeros(observed[0].size, dtype=np.int64)
-    for obs, row_values in zip(observed, rows_metrics):
+    for obs, row_values, error in zip(observed, rows_metrics, errors):
         if not np.any(np.isfinite(row_values)):
             continue
         mean, scatter = regime_table.trend(rows_x, row_values, grid)
+        scatter = np.sqrt(scatter[None, :] ** 2 + error[:, None] ** 2)
         ok = np.isfinite(obs)
-        z2 = ((obs[:, None] - mean[None, :]) / scatter[None, :]) ** 2
+        z2 = ((obs[:, None] - mean[None, :]) / scatter) ** 2
         z2 = np.where(ok[:, None], np.nan_to_num(z2, nan=np.inf), 0.0)
-        ll -= 0.5 * z2 + np.where(ok[:, None], np.log(scatter)[None, :], 0.0)
+        ll -= 0.5 * z2 + np.where(ok[:, None], np.log(scatter), 0.0)
         chi2 += z2
         used += ok
     return ll, chi2.min(axis=1), used
@@ -267,7 +271,7 @@ def _credible_set(post, level, step):
 
 
 def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, density=1050.0, band=None,
-                 table=None, *, scene="shear_cell", area=None, level=0.68, max_interval=0.5):
+                 table=None, *, scene="shear_cell", area=None, level=0.68, max_interval=0.5, uncertainty=None):
     """Inertial number and regime of a flow from its basal-force metrics.
 
     Parameters
@@ -310,6 +314,12 @@ def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, 
     max_interval : float
         Longest credible set (decades of I) still counted as decided; default
         0.5 (half a regime's width).
+    uncertainty : (float, float) or array_like, optional
+        Standard errors of the observation's own log10 Lambda and log10
+        f_mean (decades), from the record's finite length: each is added in
+        quadrature to the table's scatter of that metric. Default 0 (a long
+        record: its sampling noise is small against the table's scatter).
+        :func:`from_trace` passes the sampling error of its band metrics.
 
     Returns
     -------
@@ -356,8 +366,14 @@ def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, 
     fm = nan if mean_frequency is None else _quantity(mean_frequency, "mean_frequency", "Hz", ("Hz", "s-1"))
     if a is None:
         a = grains * d**2
-    shape = np.broadcast_shapes(np.shape(lam), np.shape(fm), d.shape, rho.shape, np.shape(k), np.shape(a))
+    sig = np.zeros(2) if uncertainty is None else np.asarray(uncertainty, dtype=np.float64)
+    if sig.ndim == 0 or sig.shape[-1] != 2 or not np.all(np.isfinite(sig) & (sig >= 0)):
+        raise ValueError(f"uncertainty must be (sigma of log10 Lambda, sigma of log10 f_mean), in decades, "
+                         f">= 0 and finite; got {uncertainty!r}")
+    shape = np.broadcast_shapes(np.shape(lam), np.shape(fm), d.shape, rho.shape, np.shape(k), np.shape(a),
+                                sig.shape[:-1])
     lam, fm, d, rho, k, a = (np.broadcast_to(v, shape).ravel() for v in (lam, fm, d, rho, k, a))
+    sig = np.broadcast_to(sig, shape + (2,)).reshape(-1, 2)
     tau = d * np.sqrt(rho * d / k)
     with np.errstate(invalid="ignore", divide="ignore"):
         obs_lam = np.where(lam > 0, np.log10(lam * a / d**2), np.nan)
@@ -380,7 +396,8 @@ def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, 
                              f"tau_p = {tau[idx[0]]:.3g} s); choose a band inside the table's spectra")
         grid = np.linspace(rows_x[finite].min(), rows_x[finite].max(), GRID_POINTS)
         step = grid[1] - grid[0]
-        ll, chi2_min, used = _posterior((obs_lam[idx], obs_f[idx]), rows_x, (rows_lam, rows_f), grid)
+        ll, chi2_min, used = _posterior((obs_lam[idx], obs_f[idx]), rows_x, (rows_lam, rows_f), grid,
+                                        (sig[idx, 0], sig[idx, 1]))
         top = ll.max(axis=1, keepdims=True)
         lost = ~np.isfinite(top[:, 0])  # every grid point impossible: the trends do not reach here
         missing[idx[lost]] = True
@@ -498,6 +515,55 @@ def _response(trace, inventory):
     return resp
 
 
+#: Variance of a band sum of periodogram bins over that of independent bins, by data
+#: window: 1 + 2 sum_k |rho_k|^2, rho_k the correlation of bins k apart (Hann:
+#: rho_1 = -2/3, rho_2 = 1/6, so 1 + 2 (4/9 + 1/36) = 1.94). Other windows: 1.94.
+WINDOW_VARIANCE = {"boxcar": 1.0, "hann": 1.0 + 2.0 * (4.0 / 9.0 + 1.0 / 36.0)}
+#: Variance of the amplitude sqrt(P) of one periodogram bin over the bin's expected
+#: power (P exponential, chi-square with 2 degrees of freedom): 1 - pi/4.
+AMPLITUDE_VARIANCE = 1.0 - np.pi / 4.0
+
+
+def band_sampling_error(frequency, power, window="hann"):
+    """Sampling errors (decades) of log10 Lambda and log10 f_mean from one record's periodogram.
+
+    A record of finite length gives each periodogram bin P_k the scatter of
+    a chi-square variable with 2 degrees of freedom about its expectation
+    S_k: standard deviation S_k, E[P_k^2] = 2 S_k^2 (Percival & Walden
+    1993, ch. 6). Band power sum_k P_k then has relative variance
+    c_w sum_k S_k^2 / (sum_k S_k)^2, and the amplitude-weighted mean
+    frequency sum_k f_k A_k / sum_k A_k (A_k = sqrt(P_k), seed Eq. FMEAN)
+    variance c_w v_A sum_k (f_k - f_mean)^2 S_k / (sum_k A_k)^2, with c_w
+    the window's bin correlation (:data:`WINDOW_VARIANCE`) and v_A =
+    Var(A_k) / S_k (:data:`AMPLITUDE_VARIANCE`). S_k^2 is estimated by
+    P_k^2 / 2 and S_k by P_k. First-order propagation, so a fair guide
+    from ten bins or so; tested against Monte Carlo records.
+
+    Parameters
+    ----------
+    frequency, power : array_like
+        The periodogram bins in the band (Hz; any PSD units).
+    window : str
+        The data window the periodogram was taken with.
+
+    Returns
+    -------
+    (float, float)
+        Standard errors of log10 Lambda and of log10 f_mean; inf with no power.
+    """
+    f = np.asarray(frequency, dtype=np.float64)
+    p = np.asarray(power, dtype=np.float64)
+    cw = WINDOW_VARIANCE.get(str(window), WINDOW_VARIANCE["hann"])
+    total = p.sum()
+    if not total > 0.0:
+        return np.inf, np.inf
+    amp = np.sqrt(p)
+    fbar = float((f * amp).sum() / amp.sum())
+    rel_lam = np.sqrt(cw * 0.5 * (p ** 2).sum()) / total
+    rel_f = np.sqrt(cw * AMPLITUDE_VARIANCE * ((f - fbar) ** 2 * p).sum()) / amp.sum() / fbar
+    return float(rel_lam / np.log(10.0)), float(rel_f / np.log(10.0))
+
+
 def from_trace(stream, inventory, green, footprint_area, diameter, band=None, *, kn=None, density=1050.0,
                normal_stress=None, table=None, scene="shear_cell", water_level=1e-3, window="hann", level=0.68,
                max_interval=0.5):
@@ -519,7 +585,10 @@ def from_trace(stream, inventory, green, footprint_area, diameter, band=None, *,
     3. Average it in the table's log bins and form f_mean over ``band`` and,
        with ``normal_stress``, Lambda over ``band`` (the mean force is
        normal_stress * A_plate: a seismometer does not see it).
-    4. :func:`infer_regime` against the table's metrics over the same band.
+    4. :func:`infer_regime` against the table's metrics over the same band,
+       with the metrics' own sampling errors (:func:`band_sampling_error`:
+       a short record over a narrow band holds few independent spectral
+       estimates) added to the table's scatter.
 
     Parameters
     ----------
@@ -626,10 +695,11 @@ def from_trace(stream, inventory, green, footprint_area, diameter, band=None, *,
                      coords={"frequency": tab["frequency"], "frequency_lower": tab["frequency_lower"],
                              "frequency_upper": tab["frequency_upper"], "run": ["trace"]})
     metrics = regime_table.band_metrics(row, band)
+    errors = band_sampling_error(f[in_band], power[in_band], window)
     estimate = infer_regime(
         fluctuation=float(metrics["fluctuation"][0]) if normal_stress is not None else None,
         mean_frequency=float(metrics["mean_frequency"][0]), diameter=d, kn=kn, density=density, band=band,
-        table=tab, scene=scene, level=level, max_interval=max_interval)
+        table=tab, scene=scene, level=level, max_interval=max_interval, uncertainty=errors)
     assumption = upscale.forcing_assumption(estimate.inertial_number if np.isfinite(estimate.inertial_number)
                                             else None, stacklevel=2)
     keep = (up > band[0]) & (low < band[1]) & (bandwidth > 0)

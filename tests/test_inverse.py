@@ -302,17 +302,24 @@ def test_from_trace_round_trip_or_undecidable(table, green, inertial):
 
 
 def test_from_trace_uses_lambda_with_the_normal_stress(table, green):
-    """With the mean normal stress, Lambda over the band is used too and narrows the interval."""
-    ds = run(3e-3, 7)
-    st, inv = _trace(ds, green)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", basalseis.upscale.UncorrelatedForcingWarning)
-        shape = inverse.from_trace(st, inv, green, ds.attrs["plate_area"], 0.005, band=(5.0, 100.0), table=table)
-        both = inverse.from_trace(st, inv, green, ds.attrs["plate_area"], 0.005, band=(5.0, 100.0), table=table,
-                                  normal_stress=P)
-    assert both.metrics == ("fluctuation", "mean_frequency")
-    assert both.interval[1] / both.interval[0] < shape.interval[1] / shape.interval[0]
-    assert factor(both.inertial_number, 3e-3) < 2.0
+    """With the mean normal stress, Lambda over the band is used too. It adds information,
+    so the interval narrows on average over held-out records (not in every one: each
+    metric carries its record's sampling error, and the two can pull apart)."""
+    widths = []
+    for seed in range(7, 13):
+        ds = run(3e-3, seed)
+        st, inv = _trace(ds, green)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", basalseis.upscale.UncorrelatedForcingWarning)
+            shape = inverse.from_trace(st, inv, green, ds.attrs["plate_area"], 0.005, band=(5.0, 100.0),
+                                       table=table)
+            both = inverse.from_trace(st, inv, green, ds.attrs["plate_area"], 0.005, band=(5.0, 100.0),
+                                      table=table, normal_stress=P)
+        assert both.metrics == ("fluctuation", "mean_frequency") and shape.metrics == ("mean_frequency",)
+        assert factor(both.inertial_number, 3e-3) < 2.0
+        widths.append([np.log10(e.interval[1] / e.interval[0]) for e in (shape, both)])
+    shape_width, both_width = np.mean(widths, axis=0)
+    assert both_width < shape_width
 
 
 def test_from_trace_bad_input(table, green):
@@ -407,6 +414,51 @@ def test_shipped_table_loads_or_says_how_to_build_it():
         assert tab.sizes["run"] >= 4
 
 
+@pytest.mark.parametrize("velocity", [0.7, 7.0])
+def test_shipped_table_round_trip_on_new_dem_runs(velocity):
+    """Real DEM runs that are not in the shipped table: the table's small 5 mm shear cell
+    (8 d x 8 d x 10 d, 2000 Pa, dt = t_col/10, at most 3 strain units to the steady state,
+    0.2 s at 100 kHz, coarse-grained), with another seed (2) and wall velocities between
+    the table's rows: V = 0.7 m/s (coarse-grained I ~ 0.04, transitional) and 7 m/s
+    (I ~ 0.3, collisional). From the plate, I within a factor of 2 and the right regime;
+    from a 5 Hz geophone 100 m away (250 Hz, 10-100 Hz, 4 m^2 footprint, the basal load
+    P + bed weight as normal stress), the same or a flag that it cannot decide. The factor 2
+    is the issue's. Measured: plate 1.31x and 1.03x, trace 1.35x and 1.73x (seeds 3 and 4
+    of the same cells: trace 1.04-1.62x), all in their regime."""
+    try:
+        tab = regime_table.load_table()
+    except FileNotFoundError:
+        pytest.skip("no shipped regime table (benchmarks/build_regime_table.py builds it)")
+    from basalseis.seismic.response import instrument_response
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", scenes.SmallDomainWarning)
+        warnings.simplefilter("ignore", basalseis.simulation.SteadyStateWarning)
+        cell = scenes.shear_cell(0.005, wall_velocity=velocity, pressure=2000.0, size=(8, 8), height=10,
+                                 seed=2, dt_factor=10.0)
+        ds = basalseis.simulate(cell, duration=0.2, sample_rate=100e3, max_blocks=3, rheology=True,
+                                progress=False)
+    true_i = float(basalseis.rheology(ds)["inertial_number"])
+    truth = regime_table.regime_of(true_i)
+    plate = basalseis.infer_regime(fluctuation=spectra.fluctuation(ds, fmin=spectra.fmin_for_diameter(0.005)),
+                                   mean_frequency=spectra.mean_frequency(ds), diameter=0.005,
+                                   area=ds.attrs["plate_area"], table=tab)
+    assert not (plate.undecidable or plate.outside_table), str(plate)
+    assert plate.regime == truth and factor(plate.inertial_number, true_i) < 2.0, (str(plate), true_i)
+    ds.attrs["inertial_number"] = true_i
+    green = RayleighGreen(distance=100.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", basalseis.upscale.UncorrelatedForcingWarning)
+        field = basalseis.upscale.field_force(ds, 4.0, seed=0)
+        response = instrument_response("geophone-5hz", digitizer_gain=4e5, sampling_rate=250.0)
+        st = seismic.synthesize(field, None, green, response=response, output="COUNTS", sampling_rate=250.0)
+        stress = float(ds["force_y"].mean()) / ds.attrs["plate_area"]
+        est = inverse.from_trace(st, seismic.inventory(st), green, footprint_area=4.0, diameter=0.005,
+                                 band=(10.0, 100.0), normal_stress=stress, table=tab)
+    assert est.undecidable or (est.regime == truth and factor(est.inertial_number, true_i) < 2.0), \
+        (str(est), true_i)
+
+
 def test_sweep_files_of_the_table_read():
     from pathlib import Path
 
@@ -427,7 +479,7 @@ def test_quick_sweep_files_of_the_shipped_table_and_their_holdouts_are_disjoint(
 
     folder = Path(__file__).resolve().parent.parent / "scenes" / "sweeps"
     table = {"regime_table_quick.toml": 7, "regime_table_quick_05mm.toml": 7, "regime_table_quick_chute.toml": 7,
-             "regime_table_quick_qs.toml": 1, "regime_table_quick_05mm_qs.toml": 1}
+             "regime_table_quick_qs.toml": 2, "regime_table_quick_05mm_qs.toml": 2}
     held = {"regime_table_quick_holdout.toml": 3, "regime_table_quick_05mm_holdout.toml": 3,
             "regime_table_quick_chute_holdout.toml": 2, "regime_table_quick_qs_holdout.toml": 1}
     ids = {}
@@ -535,3 +587,45 @@ def test_phase_space_figure_draws_a_trend_per_scene(mixed_table):
     chute_trend = [line for line in fig.axes[1].get_lines() if line.get_label() == "trend, inclined chute"][0]
     xs = chute_trend.get_xdata()
     assert xs.min() == pytest.approx(CHUTE_I.min(), rel=0.3) and xs.max() == pytest.approx(CHUTE_I.max(), rel=0.3)
+
+
+@pytest.mark.parametrize("window", ["hann", "boxcar"])
+def test_band_sampling_error_matches_monte_carlo(window):
+    """The first-order sampling errors of band Lambda and f_mean against 1000 records of
+    coloured Gaussian noise (512 samples, 50 periodogram bins in the band, a Lorentzian
+    slope across it): the predicted and the empirical standard deviations of log10 agree
+    within 10 % (the empirical one carries 1 / sqrt(2 * 1000) = 2 % noise; the first-order
+    propagation about as much)."""
+    import scipy.signal
+
+    rng = np.random.default_rng(1)
+    n, m = 512, 1000
+    w = scipy.signal.get_window(window, n)
+    f = np.arange(n // 2 + 1) / n
+    shape = np.sqrt(1.0 / (1.0 + (np.arange(n // 2 + 1) / 40.0) ** 2))
+    band = slice(10, 60)
+    lam, fm, predicted = [], [], []
+    for _ in range(m):
+        x = np.fft.irfft(np.fft.rfft(rng.standard_normal(n)) * shape, n)
+        p = np.abs(np.fft.rfft(w * x))[band] ** 2
+        a = np.sqrt(p)
+        lam.append(np.log10(p.sum()))
+        fm.append(np.log10((f[band] * a).sum() / a.sum()))
+        predicted.append(inverse.band_sampling_error(f[band], p, window))
+    predicted = np.mean(predicted, axis=0)
+    assert predicted[0] == pytest.approx(np.std(lam), rel=0.1)
+    assert predicted[1] == pytest.approx(np.std(fm), rel=0.1)
+    assert inverse.band_sampling_error(f[band], np.zeros(50)) == (np.inf, np.inf)
+
+
+def test_infer_regime_uncertainty_widens_the_interval(table):
+    ds = run(3e-2, 7)
+    lam, fm = seed_metrics(ds)
+    sharp = basalseis.infer_regime(fluctuation=lam, mean_frequency=fm, diameter=0.005, table=table)
+    blurred = basalseis.infer_regime(fluctuation=lam, mean_frequency=fm, diameter=0.005, table=table,
+                                     uncertainty=(0.2, 0.1))
+    assert blurred.interval[1] / blurred.interval[0] > 1.2 * sharp.interval[1] / sharp.interval[0]
+    with pytest.raises(ValueError, match="uncertainty"):
+        basalseis.infer_regime(fluctuation=lam, diameter=0.005, table=table, uncertainty=(-0.1, 0.0))
+    with pytest.raises(ValueError, match="uncertainty"):
+        basalseis.infer_regime(fluctuation=lam, diameter=0.005, table=table, uncertainty=0.1)
