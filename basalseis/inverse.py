@@ -221,30 +221,43 @@ def _check_band(band):
 # The estimate
 # --------------------------------------------------------------------------
 def _table_metrics(table, band, timescale):
-    """log10 I and the log10 metrics (Lambda A / d^2, f_mean tau_p) of the rows."""
+    """log10 I, the log10 metrics (Lambda A / d^2, f_mean tau_p) of the rows, and the rows'
+    sampling errors of the two (decades; zero for the whole record, whose many bins make
+    them small)."""
     if band is None:
         lam, scaled = table["fluctuation"].values, table["scaled_mean_frequency"].values
+        errors = (np.zeros(lam.size), np.zeros(lam.size))
     else:
         bm = regime_table.band_metrics(table, band, timescale=timescale)
         lam, scaled = bm["fluctuation"].values, bm["scaled_mean_frequency"].values
+        errors = (bm["fluctuation_error"].values, bm["mean_frequency_error"].values)
     with np.errstate(invalid="ignore", divide="ignore"):
         return (np.log10(table["inertial_number"].values),
-                np.log10(lam * table["plate_area"].values / table["diameter"].values ** 2), np.log10(scaled))
+                np.log10(lam * table["plate_area"].values / table["diameter"].values ** 2), np.log10(scaled),
+                errors)
 
 
-def _posterior(observed, rows_x, rows_metrics, grid, errors):
+def _posterior(observed, rows_x, rows_metrics, grid, errors, row_errors):
     """Log-likelihood (m, g) and chi-square minimum (m,) of m observations on the grid.
 
-    ``errors`` holds each observation's own standard error per metric (decades, (m,)),
-    added in quadrature to the trend's scatter."""
+    Per metric, ``errors`` holds the observations' sampling errors ((m,), decades) and
+    ``row_errors`` the rows' ((n,)); the variance by which the former exceed the latter,
+    averaged near each grid point with the trend's scatter kernel, is added to the
+    trend's scatter (see ``uncertainty`` in :func:`infer_regime`)."""
     ll = np.zeros((observed[0].size, grid.size))
     chi2 = np.zeros((observed[0].size, grid.size))
     used = np.zeros(observed[0].size, dtype=np.int64)
-    for obs, row_values, error in zip(observed, rows_metrics, errors):
+    for obs, row_values, error, row_error in zip(observed, rows_metrics, errors, row_errors):
         if not np.any(np.isfinite(row_values)):
             continue
         mean, scatter = regime_table.trend(rows_x, row_values, grid)
-        scatter = np.sqrt(scatter[None, :] ** 2 + error[:, None] ** 2)
+        rows = np.isfinite(rows_x) & np.isfinite(row_values)
+        noise = np.nan_to_num(row_error[rows]) ** 2
+        h = regime_table.trend_bandwidth(rows_x[rows])
+        kernel = np.exp(-0.5 * ((grid[:, None] - rows_x[None, rows]) / (2.0 * h)) ** 2)
+        row_noise = kernel @ noise / kernel.sum(axis=1)
+        excess = np.maximum(error[:, None] ** 2 - row_noise[None, :], 0.0)
+        scatter = np.hypot(scatter[None, :], np.sqrt(excess))
         ok = np.isfinite(obs)
         z2 = ((obs[:, None] - mean[None, :]) / scatter) ** 2
         z2 = np.where(ok[:, None], np.nan_to_num(z2, nan=np.inf), 0.0)
@@ -314,12 +327,16 @@ def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, 
     max_interval : float
         Longest credible set (decades of I) still counted as decided; default
         0.5 (half a regime's width).
-    uncertainty : (float, float) or array_like, optional
-        Standard errors of the observation's own log10 Lambda and log10
-        f_mean (decades), from the record's finite length: each is added in
-        quadrature to the table's scatter of that metric. Default 0 (a long
-        record: its sampling noise is small against the table's scatter).
-        :func:`from_trace` passes the sampling error of its band metrics.
+    uncertainty : array_like, shape (..., 2), optional
+        Sampling errors of the observation's own log10 Lambda and log10
+        f_mean (decades; last axis (Lambda, f_mean), the rest broadcast
+        against the observations), from the record's finite length. The
+        table's scatter already holds its rows' own sampling errors over the
+        band (their records are short too), so only the excess variance
+        max(sigma_obs^2 - sigma_rows^2, 0) is added, sigma_rows^2 the rows'
+        (:func:`basalseis.regime_table.band_metrics`) averaged with the
+        trend's scatter kernel. Default 0: a record at least as long as the
+        table's. :func:`from_trace` passes its band metrics' errors.
 
     Returns
     -------
@@ -366,7 +383,10 @@ def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, 
     fm = nan if mean_frequency is None else _quantity(mean_frequency, "mean_frequency", "Hz", ("Hz", "s-1"))
     if a is None:
         a = grains * d**2
-    sig = np.zeros(2) if uncertainty is None else np.asarray(uncertainty, dtype=np.float64)
+    try:
+        sig = np.zeros(2) if uncertainty is None else np.asarray(uncertainty, dtype=np.float64)
+    except (TypeError, ValueError):
+        sig = np.full(1, np.nan)
     if sig.ndim == 0 or sig.shape[-1] != 2 or not np.all(np.isfinite(sig) & (sig >= 0)):
         raise ValueError(f"uncertainty must be (sigma of log10 Lambda, sigma of log10 f_mean), in decades, "
                          f">= 0 and finite; got {uncertainty!r}")
@@ -389,7 +409,7 @@ def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, 
         idx = idx[~missing[idx]]
         if idx.size == 0:
             continue
-        rows_x, rows_lam, rows_f = _table_metrics(tab, band, None if band is None else tau[idx[0]])
+        rows_x, rows_lam, rows_f, rows_err = _table_metrics(tab, band, None if band is None else tau[idx[0]])
         finite = np.isfinite(rows_x) & (np.isfinite(rows_lam) | np.isfinite(rows_f))
         if finite.sum() < 2:
             raise ValueError(f"band {band} Hz: fewer than two rows of the table cover it (in f tau_p, for "
@@ -397,7 +417,7 @@ def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, 
         grid = np.linspace(rows_x[finite].min(), rows_x[finite].max(), GRID_POINTS)
         step = grid[1] - grid[0]
         ll, chi2_min, used = _posterior((obs_lam[idx], obs_f[idx]), rows_x, (rows_lam, rows_f), grid,
-                                        (sig[idx, 0], sig[idx, 1]))
+                                        (sig[idx, 0], sig[idx, 1]), rows_err)
         top = ll.max(axis=1, keepdims=True)
         lost = ~np.isfinite(top[:, 0])  # every grid point impossible: the trends do not reach here
         missing[idx[lost]] = True
@@ -515,55 +535,6 @@ def _response(trace, inventory):
     return resp
 
 
-#: Variance of a band sum of periodogram bins over that of independent bins, by data
-#: window: 1 + 2 sum_k |rho_k|^2, rho_k the correlation of bins k apart (Hann:
-#: rho_1 = -2/3, rho_2 = 1/6, so 1 + 2 (4/9 + 1/36) = 1.94). Other windows: 1.94.
-WINDOW_VARIANCE = {"boxcar": 1.0, "hann": 1.0 + 2.0 * (4.0 / 9.0 + 1.0 / 36.0)}
-#: Variance of the amplitude sqrt(P) of one periodogram bin over the bin's expected
-#: power (P exponential, chi-square with 2 degrees of freedom): 1 - pi/4.
-AMPLITUDE_VARIANCE = 1.0 - np.pi / 4.0
-
-
-def band_sampling_error(frequency, power, window="hann"):
-    """Sampling errors (decades) of log10 Lambda and log10 f_mean from one record's periodogram.
-
-    A record of finite length gives each periodogram bin P_k the scatter of
-    a chi-square variable with 2 degrees of freedom about its expectation
-    S_k: standard deviation S_k, E[P_k^2] = 2 S_k^2 (Percival & Walden
-    1993, ch. 6). Band power sum_k P_k then has relative variance
-    c_w sum_k S_k^2 / (sum_k S_k)^2, and the amplitude-weighted mean
-    frequency sum_k f_k A_k / sum_k A_k (A_k = sqrt(P_k), seed Eq. FMEAN)
-    variance c_w v_A sum_k (f_k - f_mean)^2 S_k / (sum_k A_k)^2, with c_w
-    the window's bin correlation (:data:`WINDOW_VARIANCE`) and v_A =
-    Var(A_k) / S_k (:data:`AMPLITUDE_VARIANCE`). S_k^2 is estimated by
-    P_k^2 / 2 and S_k by P_k. First-order propagation, so a fair guide
-    from ten bins or so; tested against Monte Carlo records.
-
-    Parameters
-    ----------
-    frequency, power : array_like
-        The periodogram bins in the band (Hz; any PSD units).
-    window : str
-        The data window the periodogram was taken with.
-
-    Returns
-    -------
-    (float, float)
-        Standard errors of log10 Lambda and of log10 f_mean; inf with no power.
-    """
-    f = np.asarray(frequency, dtype=np.float64)
-    p = np.asarray(power, dtype=np.float64)
-    cw = WINDOW_VARIANCE.get(str(window), WINDOW_VARIANCE["hann"])
-    total = p.sum()
-    if not total > 0.0:
-        return np.inf, np.inf
-    amp = np.sqrt(p)
-    fbar = float((f * amp).sum() / amp.sum())
-    rel_lam = np.sqrt(cw * 0.5 * (p ** 2).sum()) / total
-    rel_f = np.sqrt(cw * AMPLITUDE_VARIANCE * ((f - fbar) ** 2 * p).sum()) / amp.sum() / fbar
-    return float(rel_lam / np.log(10.0)), float(rel_f / np.log(10.0))
-
-
 def from_trace(stream, inventory, green, footprint_area, diameter, band=None, *, kn=None, density=1050.0,
                normal_stress=None, table=None, scene="shear_cell", water_level=1e-3, window="hann", level=0.68,
                max_interval=0.5):
@@ -586,9 +557,9 @@ def from_trace(stream, inventory, green, footprint_area, diameter, band=None, *,
        with ``normal_stress``, Lambda over ``band`` (the mean force is
        normal_stress * A_plate: a seismometer does not see it).
     4. :func:`infer_regime` against the table's metrics over the same band,
-       with the metrics' own sampling errors (:func:`band_sampling_error`:
-       a short record over a narrow band holds few independent spectral
-       estimates) added to the table's scatter.
+       with the metrics' own sampling errors (a short record over a narrow
+       band holds few independent spectral estimates;
+       :func:`basalseis.regime_table.band_metrics`) as ``uncertainty``.
 
     Parameters
     ----------
@@ -691,11 +662,13 @@ def from_trace(stream, inventory, green, footprint_area, diameter, band=None, *,
                       "psd_bandwidth": (("run", "frequency"), bandwidth[None]),
                       "psd_frequency": (("run", "frequency"), centre[None]),
                       "amplitude": (("run", "frequency"), root[None] / mean_force),
-                      "particle_timescale": ("run", [1.0])},
+                      "particle_timescale": ("run", [1.0]), "record_duration": ("run", [n / fs]),
+                      "window_variance": ("run", [regime_table.window_variance(w)])},
                      coords={"frequency": tab["frequency"], "frequency_lower": tab["frequency_lower"],
                              "frequency_upper": tab["frequency_upper"], "run": ["trace"]})
     metrics = regime_table.band_metrics(row, band)
-    errors = band_sampling_error(f[in_band], power[in_band], window)
+    errors = np.nan_to_num([float(metrics["fluctuation_error"][0]), float(metrics["mean_frequency_error"][0])],
+                           nan=0.0, posinf=0.0)  # no power in the band: the metric is NaN, flagged missing
     estimate = infer_regime(
         fluctuation=float(metrics["fluctuation"][0]) if normal_stress is not None else None,
         mean_frequency=float(metrics["mean_frequency"][0]), diameter=d, kn=kn, density=density, band=band,

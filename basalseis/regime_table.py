@@ -50,6 +50,10 @@ References
 .. [2] Cleveland, W. S. (1979). Robust locally weighted regression and
    smoothing scatterplots. *J. Am. Stat. Assoc.* 74, 829-836 (local linear
    smoothing, used by :func:`trend`).
+.. [3] Percival, D. B., & Walden, A. T. (1993). *Spectral Analysis for
+   Physical Applications*. Cambridge University Press, ch. 6 (the periodogram's
+   chi-square scatter and the correlation of windowed bins, used by
+   :func:`band_metrics` and :func:`window_variance`).
 """
 from __future__ import annotations
 
@@ -65,7 +69,7 @@ import xarray as xr
 from . import __version__, schemas, spectra
 
 __all__ = ["REGIMES", "REGIME_BOUNDARIES", "BINS_PER_DECADE", "VARIABLES", "SCENES", "regime_of", "scene_rows",
-           "build_table", "load_table", "validate_table", "band_metrics", "trend"]
+           "build_table", "load_table", "validate_table", "band_metrics", "trend", "window_variance"]
 
 #: The seed's four regimes (Fig. PHSSPC), in order of increasing I.
 REGIMES = ("quasi-static", "intermediate", "transitional", "collisional")
@@ -75,6 +79,8 @@ REGIME_BOUNDARIES = (1e-3, 1e-2, 1e-1)
 BINS_PER_DECADE = 10
 #: The shipped table, inside the package.
 SHIPPED = "data/regime_table.nc"
+#: Var(sqrt(P)) / E[P] of one periodogram bin P (chi-square with 2 degrees of freedom).
+AMPLITUDE_VARIANCE = 1.0 - math.pi / 4.0
 
 _R = ("run",)
 #: name -> (dims, units, long_name) of every table variable (units None: a string).
@@ -518,11 +524,27 @@ def band_metrics(table, band, *, timescale=None, min_coverage=0.8):
         Fraction of the band a row's spectrum must cover, in (0, 1]; rows
         covering less get NaN.
 
+    Sampling errors (decades of log10, first order): a row's record of
+    length T (``record_duration``) puts n_b = w_b T periodogram bins in a
+    log bin, each scattering as chi-square with 2 degrees of freedom about
+    its expectation S_b ([3]_, ch. 6), so
+
+    .. math:: \mathrm{Var}\,\Lambda = c_w \sum_b w_b S_b^2 / T, \qquad
+       \mathrm{Var}\,\bar f = c_w v_A \frac{\sum_b w_b (f_b - \bar f)^2 P_b / T}
+       {(\sum_b A_b w_b)^2},
+
+    with v_A = 1 - pi/4 (:data:`AMPLITUDE_VARIANCE`, Var(sqrt(P)) / S), S_b^2
+    estimated as P_b^2 / (1 + 1/n_b), and c_w the data window's bin
+    correlation (``window_variance``, default 1: the table's boxcar
+    periodograms; :func:`window_variance`). They are divided by ln 10 x
+    the metric. Rows without ``record_duration`` get NaN.
+
     Returns
     -------
     xarray.Dataset, dim run
         ``fluctuation`` [1], ``mean_frequency`` [Hz, the row's frame],
-        ``scaled_mean_frequency`` [1], ``coverage`` [1].
+        ``scaled_mean_frequency`` [1], ``coverage`` [1], and the sampling
+        errors ``fluctuation_error`` and ``mean_frequency_error`` [decades].
     """
     lo, hi = float(band[0]), float(band[1])
     if not (np.isfinite(lo) and np.isfinite(hi) and 0 <= lo < hi):
@@ -551,12 +573,29 @@ def band_metrics(table, band, *, timescale=None, min_coverage=0.8):
         centre = np.where(np.isfinite(table["psd_frequency"].values), table["psd_frequency"].values,
                           table["frequency"].values)
         fmean = np.sum(amplitude * centre, axis=1) / amplitude.sum(axis=1)
+    # sampling errors: each of the row's n_b = width T periodogram bins in a log bin scatters as
+    # chi-square with 2 degrees of freedom about S_b; P_b (their mean) estimates S_b^2 as
+    # P_b^2 / (1 + 1/n_b)
+    n = lam.size
+    duration = table["record_duration"].values if "record_duration" in table else np.full(n, np.nan)
+    cw = table["window_variance"].values if "window_variance" in table else np.ones(n)
+    df = 1.0 / duration
+    s2 = p**2 / (1.0 + 1.0 / np.maximum(width * duration[:, None], 1.0))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        lam_error = np.sqrt(cw * df * np.sum(weight * s2, axis=1)) / lam / math.log(10.0)
+        spread = np.sum(weight * (centre - fmean[:, None]) ** 2 * p, axis=1)
+        f_error = (np.sqrt(cw * AMPLITUDE_VARIANCE * df * spread) / amplitude.sum(axis=1) / fmean
+                   / math.log(10.0))
     bad = coverage < min_coverage
-    lam[bad] = np.nan
-    fmean[bad] = np.nan
+    for values in (lam, fmean, lam_error, f_error):
+        values[bad] = np.nan
     return xr.Dataset({
         "fluctuation": ("run", lam, {"units": "1", "long_name": "force fluctuation Lambda over the band"}),
+        "fluctuation_error": ("run", lam_error, {"units": "1", "long_name": (
+            "sampling error of log10 Lambda over the band (decades), from the record's length")}),
         "mean_frequency": ("run", fmean, {"units": "Hz", "long_name": "mean frequency over the band"}),
+        "mean_frequency_error": ("run", f_error, {"units": "1", "long_name": (
+            "sampling error of log10 f_mean over the band (decades), from the record's length")}),
         "scaled_mean_frequency": ("run", fmean * tau, {"units": "1", "long_name": "f_mean tau_p over the band"}),
         "coverage": ("run", coverage, {"units": "1", "long_name": "fraction of the band the spectrum covers"}),
     }, coords={"run": table["run"]}, attrs={"band": np.array([lo, hi]),
@@ -598,9 +637,8 @@ def trend(log_inertial, values, grid, *, bandwidth=None, min_scatter=0.02):
     g = np.asarray(grid, dtype=np.float64)
     if x.size < 2:
         return np.full(g.shape, np.nan), np.full(g.shape, np.nan)
-    if bandwidth is None:  # spacing of the rows' distinct I, those within 0.05 decade counted once
-        distinct = np.unique(np.round(x / 0.05)) * 0.05
-        bandwidth = max(0.1, 0.6 * float(np.median(np.diff(distinct)))) if distinct.size > 1 else 0.1
+    if bandwidth is None:
+        bandwidth = trend_bandwidth(x)
     mean = _local_linear(x, y, g, bandwidth)
     w = np.exp(-0.5 * ((x[:, None] - x[None, :]) / bandwidth) ** 2)
     np.fill_diagonal(w, 0.0)
@@ -611,6 +649,34 @@ def trend(log_inertial, values, grid, *, bandwidth=None, min_scatter=0.02):
     with np.errstate(invalid="ignore", divide="ignore"):
         scatter = np.sqrt(ws @ residual2[ok] / ws.sum(axis=1))
     return mean, np.maximum(np.nan_to_num(scatter, nan=min_scatter), min_scatter)
+
+
+def trend_bandwidth(log_inertial):
+    """:func:`trend`'s default kernel width h (decades): the larger of 0.1 and 0.6 times the
+    median spacing of the rows' distinct log10 I (those within 0.05 decade counted once)."""
+    distinct = np.unique(np.round(np.asarray(log_inertial, dtype=np.float64) / 0.05)) * 0.05
+    return max(0.1, 0.6 * float(np.median(np.diff(distinct)))) if distinct.size > 1 else 0.1
+
+
+def window_variance(window):
+    """Variance of a band sum of periodogram bins over that of as many independent bins.
+
+    ``1 + 2 sum_k |r_k|^2`` with r_k the correlation of the windowed
+    spectrum's bins k apart, ``r = FFT(w^2) / sum(w^2)`` ([3]_, ch. 6): 1 for a boxcar, 1 + 2 (4/9 + 1/36) = 1.94 for a Hann
+    window (r_1 = -2/3, r_2 = 1/6).
+
+    Parameters
+    ----------
+    window : array_like
+        The data window, one value per sample.
+
+    Returns
+    -------
+    float
+    """
+    w = np.asarray(window, dtype=np.float64)
+    r = np.fft.fft(w**2) / np.sum(w**2)
+    return float(1.0 + 2.0 * np.sum(np.abs(r[1:max(w.size // 2, 1)]) ** 2))
 
 
 def _local_linear(x, y, at, h, weights=None):

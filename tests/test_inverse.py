@@ -423,8 +423,8 @@ def test_shipped_table_round_trip_on_new_dem_runs(velocity):
     (I ~ 0.3, collisional). From the plate, I within a factor of 2 and the right regime;
     from a 5 Hz geophone 100 m away (250 Hz, 10-100 Hz, 4 m^2 footprint, the basal load
     P + bed weight as normal stress), the same or a flag that it cannot decide. The factor 2
-    is the issue's. Measured: plate 1.31x and 1.03x, trace 1.35x and 1.73x (seeds 3 and 4
-    of the same cells: trace 1.04-1.62x), all in their regime."""
+    is the issue's. Measured: plate 1.31x and 1.03x, trace 1.47x and 1.79x (seeds 3 and 4
+    of the same cells: trace 1.09-1.62x), all in their regime."""
     try:
         tab = regime_table.load_table()
     except FileNotFoundError:
@@ -589,33 +589,53 @@ def test_phase_space_figure_draws_a_trend_per_scene(mixed_table):
     assert xs.min() == pytest.approx(CHUTE_I.min(), rel=0.3) and xs.max() == pytest.approx(CHUTE_I.max(), rel=0.3)
 
 
-@pytest.mark.parametrize("window", ["hann", "boxcar"])
-def test_band_sampling_error_matches_monte_carlo(window):
-    """The first-order sampling errors of band Lambda and f_mean against 1000 records of
-    coloured Gaussian noise (512 samples, 50 periodogram bins in the band, a Lorentzian
-    slope across it): the predicted and the empirical standard deviations of log10 agree
-    within 10 % (the empirical one carries 1 / sqrt(2 * 1000) = 2 % noise; the first-order
-    propagation about as much)."""
+def _binned_rows(frequency, powers, duration, window_variance, per_decade=10):
+    """A table-like Dataset of log-binned PSD rows (as build_table and from_trace bin them)."""
+    k0 = int(regime_table._bin_index(np.array([frequency[1]]), per_decade)[0])
+    k1 = int(regime_table._bin_index(np.array([frequency[-1]]), per_decade)[0]) + 1
+    edges = regime_table._edges(k0, k1, per_decade)
+    binned = [regime_table._bin_psd(frequency, p, k0, edges.size - 1, per_decade) for p in powers]
+    m = len(powers)
+    names = ("psd", "psd_bandwidth", "psd_frequency", "amplitude")
+    data = {name: (("run", "frequency"), np.array([b[i] for b in binned])) for i, name in enumerate(names)}
+    data.update(particle_timescale=("run", np.ones(m)), record_duration=("run", np.full(m, duration)),
+                window_variance=("run", np.full(m, window_variance)))
+    return xr.Dataset(data, coords={"frequency": np.sqrt(edges[:-1] * edges[1:]),
+                                    "frequency_lower": ("frequency", edges[:-1]),
+                                    "frequency_upper": ("frequency", edges[1:])})
+
+
+@pytest.mark.parametrize("window, tolerance", [("hann", 0.1), ("boxcar", 0.05)])
+@pytest.mark.parametrize("band", [(20.0, 117.0), (20.0, 60.0)])
+def test_band_metric_sampling_errors_match_monte_carlo(window, tolerance, band):
+    """band_metrics' first-order sampling errors of log10 Lambda and log10 f_mean against
+    4000 records of coloured Gaussian noise (512 samples at 1 kHz, a Lorentzian slope,
+    50 and 21 periodogram bins in the two bands), log-binned as the table and from_trace
+    bin them. The empirical standard deviations carry 1/sqrt(2 * 4000) = 1.1 % noise.
+    Measured: boxcar within 3 %; Hann 5-8 % high (the band's edge bins lose their
+    correlated neighbours, and amplitudes correlate a little less than powers), hence
+    the tolerances."""
     import scipy.signal
 
     rng = np.random.default_rng(1)
-    n, m = 512, 1000
+    n, fs, m = 512, 1000.0, 4000
     w = scipy.signal.get_window(window, n)
-    f = np.arange(n // 2 + 1) / n
-    shape = np.sqrt(1.0 / (1.0 + (np.arange(n // 2 + 1) / 40.0) ** 2))
-    band = slice(10, 60)
-    lam, fm, predicted = [], [], []
-    for _ in range(m):
-        x = np.fft.irfft(np.fft.rfft(rng.standard_normal(n)) * shape, n)
-        p = np.abs(np.fft.rfft(w * x))[band] ** 2
-        a = np.sqrt(p)
-        lam.append(np.log10(p.sum()))
-        fm.append(np.log10((f[band] * a).sum() / a.sum()))
-        predicted.append(inverse.band_sampling_error(f[band], p, window))
-    predicted = np.mean(predicted, axis=0)
-    assert predicted[0] == pytest.approx(np.std(lam), rel=0.1)
-    assert predicted[1] == pytest.approx(np.std(fm), rel=0.1)
-    assert inverse.band_sampling_error(f[band], np.zeros(50)) == (np.inf, np.inf)
+    f = np.arange(n // 2 + 1) * fs / n
+    shape = np.sqrt(1.0 / (1.0 + (f / 80.0) ** 2))
+    powers = [2.0 * np.abs(np.fft.rfft(w * np.fft.irfft(np.fft.rfft(rng.standard_normal(n)) * shape, n))) ** 2
+              / (fs * np.dot(w, w)) for _ in range(m)]
+    bm = regime_table.band_metrics(_binned_rows(f, powers, n / fs, regime_table.window_variance(w)), band)
+    assert float(bm["fluctuation_error"].mean()) == pytest.approx(np.std(np.log10(bm["fluctuation"].values)),
+                                                                   rel=tolerance)
+    assert float(bm["mean_frequency_error"].mean()) == pytest.approx(np.std(np.log10(bm["mean_frequency"].values)),
+                                                                      rel=tolerance)
+
+
+def test_window_variance():
+    import scipy.signal
+
+    assert regime_table.window_variance(np.ones(256)) == pytest.approx(1.0)
+    assert regime_table.window_variance(scipy.signal.get_window("hann", 256)) == pytest.approx(1 + 2 * (4 / 9 + 1 / 36))
 
 
 def test_infer_regime_uncertainty_widens_the_interval(table):
@@ -629,3 +649,21 @@ def test_infer_regime_uncertainty_widens_the_interval(table):
         basalseis.infer_regime(fluctuation=lam, diameter=0.005, table=table, uncertainty=(-0.1, 0.0))
     with pytest.raises(ValueError, match="uncertainty"):
         basalseis.infer_regime(fluctuation=lam, diameter=0.005, table=table, uncertainty=0.1)
+    with pytest.raises(ValueError, match="uncertainty"):
+        basalseis.infer_regime(fluctuation=lam, diameter=0.005, table=table, uncertainty="large")
+    # one error pair per observation, broadcast against an array of observations
+    many = basalseis.infer_regime(fluctuation=[lam, lam], mean_frequency=fm, diameter=0.005, table=table,
+                                  uncertainty=[(0.0, 0.0), (0.2, 0.1)])
+    assert many.interval[0] == pytest.approx(sharp.interval) and many.interval[1] == pytest.approx(blurred.interval)
+
+
+def test_from_trace_without_power_in_the_band_is_missing(table, green):
+    """A flat (constant) trace: no power, so no metric: flagged missing, not an exception."""
+    ds = run(3e-3, 7)
+    st, inv = _trace(ds, green)
+    st[0].data[:] = 0.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", basalseis.upscale.UncorrelatedForcingWarning)
+        est = inverse.from_trace(st, inv, green, ds.attrs["plate_area"], 0.005, band=(5.0, 100.0), table=table,
+                                 normal_stress=P)
+    assert est.missing and est.regime == "unknown"
