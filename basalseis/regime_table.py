@@ -662,8 +662,9 @@ def window_variance(window):
     """Variance of a band sum of periodogram bins over that of as many independent bins.
 
     ``1 + 2 sum_k |r_k|^2`` with r_k the correlation of the windowed
-    spectrum's bins k apart, ``r = FFT(w^2) / sum(w^2)`` ([3]_, ch. 6): 1 for a boxcar, 1 + 2 (4/9 + 1/36) = 1.94 for a Hann
-    window (r_1 = -2/3, r_2 = 1/6).
+    spectrum's bins k apart, ``r = FFT(w^2) / sum(w^2)`` ([3]_, ch. 6): 1
+    for a boxcar, 1 + 2 (4/9 + 1/36) = 1.94 for a Hann window (r_1 = -2/3,
+    r_2 = 1/6).
 
     Parameters
     ----------
