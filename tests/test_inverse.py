@@ -423,7 +423,7 @@ def test_shipped_table_round_trip_on_new_dem_runs(velocity):
     (I ~ 0.3, collisional). From the plate, I within a factor of 2 and the right regime;
     from a 5 Hz geophone 100 m away (250 Hz, 10-100 Hz, 4 m^2 footprint, the basal load
     P + bed weight as normal stress), the same or a flag that it cannot decide. The factor 2
-    is the issue's. Measured: plate 1.31x and 1.03x, trace 1.47x and 1.79x (seeds 3 and 4
+    is the issue's. Measured: plate 1.30x and 1.03x, trace 1.47x and 1.75x (seeds 3 and 4
     of the same cells: trace 1.09-1.62x), all in their regime."""
     try:
         tab = regime_table.load_table()
