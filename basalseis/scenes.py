@@ -139,6 +139,7 @@ class ShearCell(Scene):
     pressure: float = 2000.0
     detached_fraction: float = 0.1
     plate_damping: float = 0.0
+    plate_absorber: float = 0.0
     fluid: object = None
     kind: str = field(default="shear_cell", init=False)
 
@@ -157,6 +158,7 @@ class ShearCell(Scene):
         _number("pressure", self.pressure, lo=0, lo_open=True, unit="Pa")
         _number("detached_fraction", self.detached_fraction, lo=0, hi=1)
         _number("plate_damping", self.plate_damping, lo=0, unit="(critical damping ratio)")
+        _number("plate_absorber", self.plate_absorber, lo=0, hi=1, unit="(absorber / plate mass)")
 
     @property
     def shear_rate(self):
@@ -235,6 +237,16 @@ def shear_cell(diameter=0.005, wall_velocity=1.0, pressure=2000.0, size=SEED_SIZ
         also transmits ``c v`` to the bed below the resonance, where the free
         plate holds the load constant: with 0.3 the force PSD below 100 Hz
         rose about 50-fold in that cell.  Hence the default.
+        ``plate_absorber`` (default 0, none): mass ratio mu of a tuned mass
+        damper on the top plate, 0 to 1 (:mod:`basalseis.dem.plates`).  After
+        the first shear block :func:`basalseis.simulation.plate_resonance`
+        measures the plate's ringing frequency and
+        :func:`tune_absorber` sets Den Hartog's tuning and damping for an
+        absorber of ``mu`` times the mode's mass
+        (:func:`basalseis.simulation.modal_mass`).  It carries no static load
+        and, unlike ``plate_damping``, no load far below the resonance.  It
+        lowers the resonance, not removes it: the mode is the bed's own
+        (see the README, "Scenes and the force plate").
 
     Returns
     -------
@@ -407,3 +419,48 @@ def plate_damping_time(scene, mass):
     meant for, so slow dilation or compaction carries no damper load.
     """
     return DAMPING_PERIODS * 2.0 * math.pi * math.sqrt(mass / plate_stiffness(scene))
+
+
+def tune_absorber(plate_mass, frequency, mass_ratio=0.2):
+    """Den Hartog's optimal tuned mass damper for a plate ringing at ``frequency``.
+
+    Den Hartog (1956, *Mechanical Vibrations*, 4th ed., ch. 3, the damped
+    vibration absorber), for a force-excited undamped primary of mass M and
+    natural frequency f_p = omega_p / 2 pi and an absorber of mass
+    ``m_a = mass_ratio * M``:
+
+    * tuning ``f_a / f_p = 1 / (1 + mu)``, ``k_a = m_a (2 pi f_a)^2``;
+    * damping ``c_a = 2 zeta m_a omega_p`` with
+      ``zeta^2 = 3 mu / (8 (1 + mu)^3)`` (his critical damping is
+      ``2 m_a omega_p``, on the primary's frequency),
+
+    so that the plate's amplification has a flat maximum of about
+    ``sqrt(1 + 2 / mu)`` times its static response (3.3 for mu = 0.2; the
+    exact maximum of these values is 3.33) instead of the unbounded peak of
+    the undamped plate.
+
+    Parameters
+    ----------
+    plate_mass : float
+        Modal mass M of the primary [kg], > 0: :func:`basalseis.simulation.modal_mass`,
+        the top plate plus a third of the bed.
+    frequency : float
+        Natural frequency f_p of the plate's mode [Hz], > 0 (measured by
+        :func:`basalseis.simulation.plate_resonance`).
+    mass_ratio : float
+        mu = m_a / M, > 0 (default 0.2).
+
+    Returns
+    -------
+    mass, stiffness, damping : float
+        m_a [kg], k_a [N m^-1], c_a [N s m^-1], as taken by
+        :meth:`basalseis.dem.System.set_top_plate_absorber`.
+    """
+    _number("plate_mass", plate_mass, lo=0, lo_open=True, unit="kg")
+    _number("frequency", frequency, lo=0, lo_open=True, unit="Hz")
+    _number("mass_ratio", mass_ratio, lo=0, lo_open=True, hi=1, unit="(absorber / plate mass)")
+    mass = mass_ratio * plate_mass
+    omega_p = 2.0 * math.pi * frequency
+    omega_a = omega_p / (1.0 + mass_ratio)
+    zeta = math.sqrt(3.0 * mass_ratio / (8.0 * (1.0 + mass_ratio) ** 3))
+    return mass, mass * omega_a * omega_a, 2.0 * zeta * mass * omega_p

@@ -91,7 +91,7 @@ import xarray as xr
 
 from . import __version__
 from .scenes import (InclinedChute, ShearCell, add_top_plate, build, plate_damping_time,
-                     plate_stiffness)
+                     plate_stiffness, tune_absorber)
 
 
 class SteadyStateWarning(UserWarning):
@@ -229,6 +229,70 @@ def _settle(scene, sim, info, max_time=0.5):
             break
 
 
+#: Length of the top plate's resonance measurement, in periods of the
+#: estimate ``sqrt(plate_stiffness / M) / 2 pi`` (which is 2-3x above the
+#: real resonance), and the number of Welch segments it is cut into.
+RESONANCE_PERIODS = 256
+RESONANCE_SEGMENTS = 4
+
+
+def modal_mass(scene, info):
+    """Mass of the plate-and-bed mode as seen at the top plate [kg]: ``M + m_bed / 3``.
+
+    The plate of mass M rides on the bed, a column of mass m_bed held by the
+    rough force plate below.  Its lowest compression mode is that of a rod
+    fixed at one end with a tip mass, whose Rayleigh estimate moves the tip
+    mass M plus a third of the rod's mass (linear mode shape; Rayleigh's
+    method, e.g. Thomson & Dahleh, *Theory of Vibration with Applications*,
+    ch. 2).  In the 8 d x 8 d x 10 d cell the bed is 10 plate masses, so this
+    is about 4 M: an absorber sized on M alone (mass ratio 0.2) halved the
+    peak of the plate's velocity spectrum, one sized on this a fifth of it.
+    """
+    return info["plate_mass"] + len(info["grains"]) * scene.material.mass / 3.0
+
+
+def plate_resonance(scene, sim, mass):
+    """Measure the frequency of the top plate's compression mode on the bed [Hz].
+
+    The plate (mass M) rides on the bed like a mass on a spring.  This runs
+    the system for ``RESONANCE_PERIODS`` periods of the estimate
+    ``f_est = sqrt(plate_stiffness(scene) / M) / 2 pi``, samples the plate's
+    y velocity at about 20 f_est, and takes the peak of its Welch spectrum
+    (``RESONANCE_SEGMENTS`` Hann segments, peak refined by a parabola through
+    the log power of the three highest bins) between f_est / 30 and
+    1.5 f_est.  The run only reads the state (it advances it like
+    ``sim.run``).
+
+    Returns
+    -------
+    frequency : float
+        Peak frequency [Hz].
+    prominence : float
+        Peak power over the median power of the searched band (a free plate
+        on a quiet bed: tens; an agitated bed at I ~ 0.1 smears the mode:
+        a few).
+    duration : float
+        Simulated time the measurement took [s].
+    """
+    from scipy import signal
+
+    f_est = math.sqrt(plate_stiffness(scene) / mass) / (2.0 * math.pi)
+    n_per = max(1, int(round(1.0 / (20.0 * f_est * sim.dt))))
+    rate = 1.0 / (n_per * sim.dt)
+    n = int(math.ceil(RESONANCE_PERIODS * rate / f_est))
+    start = sim.time
+    vy = sim.record(n, n_per)["top"][:, 1]
+    freq, power = signal.welch(vy, rate, window="hann", nperseg=n // RESONANCE_SEGMENTS)
+    band = np.flatnonzero((freq >= f_est / 30.0) & (freq <= 1.5 * f_est))
+    k = band[np.argmax(power[band])]
+    peak = freq[k]
+    if 0 < k < len(freq) - 1 and np.all(power[k - 1:k + 2] > 0):
+        a, b, c = np.log(power[k - 1:k + 2])
+        if a - 2 * b + c < 0:
+            peak += 0.5 * (a - c) / (a - 2 * b + c) * (freq[1] - freq[0])
+    return float(peak), float(power[k] / np.median(power[band])), sim.time - start
+
+
 def prepare(scene, progress=False, steady_tolerance=0.05, max_blocks=20):
     """Build a scene and bring it to a steady state (steps 1-2 of the module doc).
 
@@ -260,6 +324,12 @@ def prepare(scene, progress=False, steady_tolerance=0.05, max_blocks=20):
     block = _block_duration(scene, sim)
     bar = _progress(max_blocks * block, "steady state", progress)
     prev = _monitor(scene, sim, info, block)
+    if isinstance(scene, ShearCell) and scene.plate_absorber > 0:
+        # the plate has landed: measure its ringing on the bed and damp it
+        frequency, prominence, _ = plate_resonance(scene, sim, info["plate_mass"])
+        sim.set_top_plate_absorber(*tune_absorber(modal_mass(scene, info), frequency,
+                                                  scene.plate_absorber))
+        info["plate_resonance_prominence"] = prominence
     steady, blocks, seen = False, 1, None
     if bar is not None:
         bar.update(block)
@@ -406,6 +476,17 @@ def _attrs(scene, sim, info, sample_rate, n_per, sampling):
     if "plate_mass" in info:
         attrs["top_plate_mass"] = float(info["plate_mass"])
         attrs["top_plate_damping"] = float(info["plate_damping"])
+        absorber = sim.top_plate_absorber
+        attrs["top_plate_absorber_mass"] = absorber["mass"]
+        attrs["top_plate_absorber_stiffness"] = absorber["stiffness"]
+        attrs["top_plate_absorber_damping"] = absorber["damping"]
+        if absorber["mass"] > 0:
+            # the measured resonance the absorber was tuned to (tune_absorber inverted)
+            ratio = absorber["mass"] / info["plate_mass"]
+            attrs["top_plate_resonance"] = ((1 + ratio) * math.sqrt(absorber["stiffness"]
+                                            / absorber["mass"]) / (2 * math.pi))
+        if "plate_resonance_prominence" in info:
+            attrs["top_plate_resonance_prominence"] = float(info["plate_resonance_prominence"])
     return attrs
 
 

@@ -37,7 +37,8 @@ A run id reads ``shear_cell-v2-p2000-s0-3f9a0c1b7e``: the kind, wall velocity
 then the first 10 hex digits of the SHA-256 of the scene's parameters (its
 ``to_dict()``, the material's included; a dry shear cell's ``fluid: None`` is
 left out, so dry runs keep the ids they had before scenes could hold a
-fluid), ``duration``, ``sample_rate`` and the
+fluid, and so is ``plate_absorber = 0``, the free top plate of runs made
+before plates had absorbers), ``duration``, ``sample_rate`` and the
 simulate options that change the record (``sampling``, ``steady_tolerance``,
 ``max_blocks``, ``rheology``, ...; simulate's defaults filled in, integers
 hashed as floats).  ``chunk_duration`` and the basalseis version are not part of
@@ -172,6 +173,8 @@ def _id(scene, duration, sample_rate, record):
     params = scene.to_dict()
     if params.get("fluid", 0) is None:
         del params["fluid"]  # dry: the id it had before scenes could hold a fluid
+    if params.get("plate_absorber", 1) == 0:
+        del params["plate_absorber"]  # free plate: the id it had before plates had absorbers
     document = {"scene": params, "duration": duration, "sample_rate": sample_rate,
                 "options": record}
     return f"{_prefix(scene)}-{_digest(document)}"

@@ -112,3 +112,88 @@ def test_slow_velocity_damper_damps_ringing():
     assert peaks[6] / peaks[0] == pytest.approx(decay**3, rel=0.1)
     _, free, _ = _plate_on_spring(0.0, 1 / 50, 0.0, 0.01, 4)
     assert np.abs(free[-200:]).max() > 0.99 * np.abs(free[:200]).max()
+
+
+def test_absorber_two_body_motion_is_exact():
+    """A free plate (no spring) pushed by a constant force F with an absorber
+    tied to it: total momentum M v + m_a v_a = F t to round-off, and the
+    stretch u = y_a - y obeys u'' + (c/m_r) u' + (k/m_r) u = -F/M (m_r the
+    reduced mass), the damped step response of a 2-body oscillator.
+    At dt = T/200 Verlet's phase error, (omega dt)^2 / 24 ~ 4e-5 per period,
+    is small against the dashpot's: it sees the half-step velocity, a first-
+    order error of about zeta omega dt = 3.1e-3 of the response; 6e-3 of the
+    step size bounds it with room."""
+    m, ma, k, zeta, force = 4e-3, 1e-3, 1e4, 0.1, -0.2
+    mr = m * ma / (m + ma)
+    omega = np.sqrt(k / mr)
+    c = 2 * zeta * mr * omega
+    dt = 2 * np.pi / omega / 200
+    rigid = np.zeros(RIGID_SIZE)
+    rigid[3], rigid[4], rigid[14], rigid[15], rigid[16] = m, force, ma, k, c
+    x, v, idx = np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0, np.int64)
+    box, periodic = np.ones(3), np.zeros(3, np.bool_)
+    n = 400
+    u = np.empty(n)
+    for step in range(n):
+        rigid_half_kick(rigid, dt)
+        move_rigid(x, v, idx, rigid, dt, box, periodic)
+        rigid_half_kick(rigid, dt)
+        u[step] = rigid[17]
+        assert m * rigid[1] + ma * rigid[18] == pytest.approx(force * (step + 1) * dt, rel=1e-12)
+    t = np.arange(1, n + 1) * dt
+    u_inf = -force / m * mr / k
+    wd = omega * np.sqrt(1 - zeta**2)
+    exact = u_inf * (1 - np.exp(-zeta * omega * t) * (np.cos(wd * t) + zeta / np.sqrt(1 - zeta**2)
+                                                      * np.sin(wd * t)))
+    np.testing.assert_allclose(u, exact, atol=6e-3 * abs(u_inf))
+
+
+def _forced_plate_amplitude(omega, absorber, periods=60):
+    """Steady amplitude of a plate (k, M) with a Den Hartog absorber (mu 0.2),
+    forced by F0 sin(omega t) through ``rigid[4]``, over its static F0/k."""
+    from basalseis.scenes import tune_absorber
+
+    k, m, f0 = 1e6, 4e-3, 1.0
+    wp = np.sqrt(k / m)
+    dt = 2 * np.pi / max(omega, wp) / 200
+    rigid = np.zeros(RIGID_SIZE)
+    rigid[3] = m
+    if absorber:
+        rigid[14:17] = tune_absorber(m, wp / (2 * np.pi), 0.2)
+    x, v, idx = np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0, np.int64)
+    box, periodic = np.ones(3), np.zeros(3, np.bool_)
+    n = int(periods * 2 * np.pi / omega / dt)
+    y = np.empty(n)
+    for step in range(n):
+        rigid[4] = f0 * np.sin(omega * step * dt)
+        rigid[11] = -k * rigid[9]
+        rigid_half_kick(rigid, dt)
+        move_rigid(x, v, idx, rigid, dt, box, periodic)
+        rigid[4] = f0 * np.sin(omega * (step + 1) * dt)
+        rigid[11] = -k * rigid[9]
+        rigid_half_kick(rigid, dt)
+        y[step] = rigid[9]
+    return np.abs(y[n // 2:]).max() / (f0 / k)
+
+
+@pytest.mark.parametrize("ratio", [0.85, 1.0, 1.08])
+def test_tuned_absorber_matches_two_degree_of_freedom_response(ratio):
+    """Plate amplitude under harmonic forcing against the exact 2-DOF
+    receptance (Den Hartog ch. 3): |X k / F0| = |k / (k - w^2 M + K_a - K_a^2 /
+    (K_a - w^2 m_a))| with K_a = k_a + i w c_a.  At the plate's own frequency
+    (ratio 1) the free plate's amplitude grows without bound, the tuned one
+    stays below Den Hartog's ~3.3.  The transient decays as exp(-zeta w t),
+    zeta ~ 0.1 of the coupled modes: after 30 periods it is < 1e-7; 1 % covers
+    the Verlet error at dt = T/200."""
+    from basalseis.scenes import tune_absorber
+
+    k, m = 1e6, 4e-3
+    wp = np.sqrt(k / m)
+    w = ratio * wp
+    ma, ka, ca = tune_absorber(m, wp / (2 * np.pi), 0.2)
+    kc = ka + 1j * w * ca
+    exact = abs(k / (k - w**2 * m + kc - kc**2 / (kc - w**2 * ma)))
+    assert exact < 3.34
+    assert _forced_plate_amplitude(w, True) == pytest.approx(exact, rel=0.01)
+    if ratio == 1.0:
+        assert _forced_plate_amplitude(w, False) > 10 * exact

@@ -49,7 +49,8 @@ def test_round_trip_shear_cell(tmp_path):
     cell = scenes.shear_cell(diameter=0.0005, wall_velocity=0.37, pressure=1234.5,
                              size=(12, 9), height=11.5, material=mat, seed=42,
                              plate_relief=0.3, tiles=(3, 2), dt_factor=60.0,
-                             detached_fraction=0.25, plate_damping=0.7)
+                             detached_fraction=0.25, plate_damping=0.7,
+                             plate_absorber=0.15)
     path = scenefile.write_scene(cell, tmp_path / "cell.toml")
     back = scenefile.read_scene(path)
     assert back == cell  # dataclass equality, material included

@@ -228,7 +228,8 @@ def test_resume_reproduces_uninterrupted_record(tmp_path):
     checkpoint path is the same for every scene."""
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")  # small domain, perhaps not steady
-        cell = shear_cell(size=(8, 8), height=10, wall_velocity=4.0, seed=3, dt_factor=10)
+        cell = shear_cell(size=(8, 8), height=10, wall_velocity=4.0, seed=3, dt_factor=10,
+                          plate_absorber=0.2)  # the absorber's state travels too
         full = simulate(cell, duration=0.02, sample_rate=100e3, out=tmp_path / "full.nc",
                         chunk_duration=0.005, max_blocks=2)
         out = tmp_path / "part.nc"
@@ -240,10 +241,47 @@ def test_resume_reproduces_uninterrupted_record(tmp_path):
     np.testing.assert_array_equal(resumed["time"].values, full["time"].values)
     # the stationarity test's diagnostics travel with the file, and a run that
     # did not pass warned
-    for key in ("steady", "steady_blocks", "steady_difference", "steady_limit", "steady_trend"):
+    for key in ("steady", "steady_blocks", "steady_difference", "steady_limit", "steady_trend",
+                "top_plate_absorber_mass", "top_plate_absorber_stiffness", "top_plate_resonance"):
         np.testing.assert_array_equal(resumed.attrs[key], full.attrs[key])
     unsteady = sum(issubclass(w.category, SteadyStateWarning) for w in caught)
     assert unsteady == 2 * (1 - full.attrs["steady"])  # full and part; the resume prepares nothing
+
+
+def test_plate_absorber_damps_the_plate_ringing():
+    """An 8 d cell at I ~ 1e-2 (V = 0.138 m/s): the free plate rings on the
+    bed near 1-2 kHz, its velocity spectrum peaking tens of times above the
+    band's median (measured: 220 at dt = t_col/10 after one block).  The
+    absorber is tuned to the measured peak; from the same state, its plate's
+    velocity PSD at the peak is several times lower than the free plate's
+    (measured 6x over 0.1 s; the bound of 2x leaves room for the 0.05 s
+    records' chi-square scatter, about 25 % per bin with 4 Hann segments)."""
+    from scipy import signal
+
+    from basalseis.simulation import modal_mass, prepare
+
+    cell = shear_cell(size=(8, 8), height=10, wall_velocity=0.138, seed=1, dt_factor=10,
+                      plate_absorber=0.2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SteadyStateWarning)
+        sim, info = prepare(cell, max_blocks=1)
+    absorber = sim.top_plate_absorber
+    ratio = absorber["mass"] / modal_mass(cell, info)
+    assert ratio == pytest.approx(0.2, rel=1e-12)
+    tuned = (1 + ratio) * np.sqrt(absorber["stiffness"] / absorber["mass"]) / (2 * np.pi)
+    assert 300 < tuned < 3000
+    assert info["plate_resonance_prominence"] > 20
+    state = sim.get_state()
+
+    def peak_power(mass):
+        sim.set_state(state)
+        sim.set_top_plate_absorber(mass, absorber["stiffness"], absorber["damping"])
+        vy = sim.record(int(0.05 / (10 * sim.dt)), 10)["top"][:, 1]
+        rate = 1 / (10 * sim.dt)
+        f, p = signal.welch(vy, rate, nperseg=len(vy) // 4)
+        return p[(f > tuned / 1.5) & (f < tuned * 1.5)].max()
+
+    assert peak_power(0.0) > 2 * peak_power(absorber["mass"])
 
 
 def test_simulate_is_the_function_after_importing_its_module():

@@ -302,8 +302,9 @@ def test_without_dask_a_sweep_says_what_to_install(tmp_path, monkeypatch):
 def test_run_ids_are_stable_and_name_the_record():
     rid = sweeps.run_id(_cell(0), **RECORD)
     record = sweeps._record_options({"max_blocks": 1})
-    # a dry cell hashes without its fluid (None): ids from before scenes held fluids stand
-    dry = {k: v for k, v in _cell(0).to_dict().items() if k != "fluid"}
+    # a dry cell hashes without its fluid (None), a free plate without its absorber (0):
+    # ids from before scenes held fluids or plates absorbers stand
+    dry = {k: v for k, v in _cell(0).to_dict().items() if k not in ("fluid", "plate_absorber")}
     assert rid == "shear_cell-v1-p500-s0-" + sweeps._digest(
         {"scene": dry, "duration": 0.002, "sample_rate": 10e3, "options": record})
     # pinned: a change of the hashing would make every existing store run again (a change
@@ -321,11 +322,12 @@ def test_run_ids_are_stable_and_name_the_record():
               sweeps.run_id(_cell(0), **{**RECORD, "sample_rate": 20e3}),
               sweeps.run_id(_cell(0), sampling="mean", **RECORD),
               sweeps.run_id(_cell(0), rheology=True, **RECORD),
+              sweeps.run_id(_cell(0, plate_absorber=0.2), **RECORD),
               sweeps.run_id(_cell(0, material=Material(0.005, 1050.0, kn=3e4, friction=0.3)),
                             **RECORD),
               sweeps.run_id(_cell(0), **{**RECORD, "max_blocks": 2}),
               sweeps.run_id(_cell(0, fluid=basalseis.Fluid.preset("water")), **RECORD)}
-    assert len(others) == 8 and rid not in others
+    assert len(others) == 9 and rid not in others
     chute = scenes.inclined_chute(size=(8, 8), height=20, angle=22.5, seed=3)
     assert sweeps.run_id(chute).startswith("inclined_chute-a22.5-s3-")
 

@@ -13,16 +13,29 @@
   it damps the plate's ringing on the bed (periods << tau) but carries no
   load while the bed slowly dilates or compacts (time scales >> tau).
   ``tau = 0`` (rate 0) keeps ``v_slow = 0``: a plain damper on ``v_y``.
+  The plate may also carry a **tuned mass damper** (a dynamic vibration
+  absorber, Den Hartog 1956, *Mechanical Vibrations*, ch. 3.3): a point
+  mass ``m_a`` moving in y only, tied to the plate by a spring ``k_a`` and
+  a dashpot ``c_a``.  With ``u = y_a - y_plate`` the pair obeys
 
-Layout of ``rigid`` (float64, 14): ``[vx, vy, vz, mass, applied_fy, damping,
+      M dv/dt   = ... + k_a u + c_a (v_a - v),
+      m_a dv_a/dt = -(k_a u + c_a (v_a - v)),   du/dt = v_a - v,
+
+  integrated with the same velocity-Verlet half kicks and drift as the
+  plate.  The absorber carries no static load (no gravity acts on it), so
+  below its tuning frequency it only adds ``m_a`` to the plate's inertia.
+  ``m_a = 0`` switches it off.
+
+Layout of ``rigid`` (float64, 19): ``[vx, vy, vz, mass, applied_fy, damping,
 shift_x, shift_y, shift_z, height, contact_fx, contact_fy, v_slow,
-1/tau]`` in SI units; ``shift`` is the displacement since the last
-neighbour-list build, ``height`` the total y displacement since the plate
-was set, ``contact_f*`` the contact force on the plate at the last step.
+1/tau, m_a, k_a, c_a, u, v_a]`` in SI units; ``shift`` is the displacement
+since the last neighbour-list build, ``height`` the total y displacement
+since the plate was set, ``contact_f*`` the contact force on the plate at
+the last step.
 """
 
 #: Length of the ``rigid`` state array of the top plate.
-RIGID_SIZE = 14
+RIGID_SIZE = 19
 import numpy as np
 
 from .._numba import SERIAL, njit
@@ -54,18 +67,26 @@ def rigid_contact_force(f, rigid_idx, rigid):
 
 @njit(**SERIAL)
 def rigid_half_kick(rigid, dt):
-    """Half kick of the plate's y velocity: M dv/dt = F_c + F_applied - c (v - v_slow)."""
-    accel = (rigid[11] + rigid[4] - rigid[5] * (rigid[1] - rigid[12])) / rigid[3]
-    rigid[1] += 0.5 * dt * accel
+    """Half kick of the plate's y velocity, M dv/dt = F_c + F_applied - c (v - v_slow)
+    + F_a, and of its absorber's, m_a dv_a/dt = -F_a, with F_a = k_a u + c_a (v_a - v)."""
+    force = rigid[11] + rigid[4] - rigid[5] * (rigid[1] - rigid[12])
+    if rigid[14] > 0.0:
+        absorber = rigid[15] * rigid[17] + rigid[16] * (rigid[18] - rigid[1])
+        force += absorber
+        rigid[18] -= 0.5 * dt * absorber / rigid[14]
+    rigid[1] += 0.5 * dt * force / rigid[3]
 
 
 @njit(**SERIAL)
 def move_rigid(x, v, rigid_idx, rigid, dt, box, periodic):
     """Drift the top plate by ``dt v``; its particles carry the plate velocity.
 
-    Also advances the slow velocity: ``v_slow += min(1, dt / tau) (v_y - v_slow)``.
+    Also advances the slow velocity, ``v_slow += min(1, dt / tau) (v_y - v_slow)``,
+    and the absorber's stretch, ``u += dt (v_a - v_y)``.
     """
     rigid[12] += min(1.0, dt * rigid[13]) * (rigid[1] - rigid[12])
+    if rigid[14] > 0.0:
+        rigid[17] += dt * (rigid[18] - rigid[1])
     for a in range(3):
         d = dt * rigid[a]
         rigid[6 + a] += d

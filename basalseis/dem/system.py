@@ -520,6 +520,45 @@ class System:
         self._v[idx] = (velocity_x, 0.0, 0.0)
         self._dirty = True
 
+    def set_top_plate_absorber(self, mass, stiffness, damping):
+        """Tie a tuned mass damper to the top plate (y only; see :mod:`basalseis.dem.plates`).
+
+        A point mass ``mass`` on a spring ``stiffness`` and a dashpot
+        ``damping`` to the plate, starting at rest relative to it (unstretched,
+        moving with the plate).  ``mass = 0`` removes it.  Call after
+        :meth:`set_top_plate`; :func:`basalseis.scenes.tune_absorber` gives
+        Den Hartog's values for a measured plate resonance.
+
+        Parameters
+        ----------
+        mass : float
+            Absorber mass m_a [kg], >= 0.
+        stiffness : float
+            Spring k_a [N m^-1], >= 0.
+        damping : float
+            Dashpot c_a [N s m^-1], >= 0.
+        """
+        if self._rigid_idx.size == 0:
+            raise ValueError("set_top_plate_absorber: the system has no top plate; call "
+                             "set_top_plate first")
+        for name, value in (("mass", mass), ("stiffness", stiffness), ("damping", damping)):
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+        r = self._rigid
+        r[14], r[15], r[16] = float(mass), float(stiffness), float(damping)
+        r[17], r[18] = 0.0, r[1]
+        if mass == 0:
+            r[15:19] = 0.0
+
+    @property
+    def top_plate_absorber(self):
+        """The top plate's absorber: dict of ``mass`` [kg], ``stiffness`` [N/m],
+        ``damping`` [N s/m], ``stretch`` u = y_a - y_plate [m] and ``velocity``
+        v_a [m/s] (all 0 when there is none)."""
+        r = self._rigid
+        return {"mass": float(r[14]), "stiffness": float(r[15]), "damping": float(r[16]),
+                "stretch": float(r[17]), "velocity": float(r[18])}
+
     def set_fluid(self, fluid):
         """Fill the box with a liquid, two-way coupled to the grains.
 
@@ -714,7 +753,7 @@ class System:
             self._touch = self._overlapping_pairs()
             if self._hist.shape[0]:
                 self._hist[~self._touch] = 0.0
-        if self._rigid.size < RIGID_SIZE:  # checkpoints before the slow-velocity damper
+        if self._rigid.size < RIGID_SIZE:  # checkpoints before the damper or the absorber
             self._rigid = np.concatenate([self._rigid, np.zeros(RIGID_SIZE - self._rigid.size)])
         time, step, rebuilds, dt = state["_scalars"]
         self.time, self.step, self.rebuilds = float(time), int(step), int(rebuilds)

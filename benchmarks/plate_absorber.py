@@ -1,0 +1,82 @@
+"""The top plate's ringing with and without a tuned mass damper, from one prepared state.
+
+Prepares a dry 8 d x 8 d x 10 d shear cell of 5 mm grains (P = 2000 Pa,
+``--velocity`` 0.138 m/s: global I = 1e-2) with a free top plate
+(``basalseis.simulation.prepare``, at most 4 stationarity blocks), measures
+the plate's resonance (``simulation.plate_resonance``), then records
+``--record`` seconds at 100 kHz (instantaneous force) from that same state
+for each top plate:
+
+* free (the default, ``plate_absorber=0``);
+* an absorber of mu = 0.2 of the plate's mass alone;
+* absorbers of mu = 0.2 and 0.6 of the mode's mass (``simulation.modal_mass``,
+  the plate plus a third of the bed), as ``plate_absorber=mu`` builds.
+
+For each it prints the resonance peak of the force PSD over its median
+(100 Hz - 20 kHz), the force power in 0.5-1.5 f_res and in 10 Hz - 0.2 f_res
+[N^2], Lambda (the PSD integral over <F>^2, the whole band) and the mean
+frequency f_mean [Hz] (Welch, 8 Hann segments).  Run:
+
+    NUMBA_NUM_THREADS=1 python benchmarks/plate_absorber.py [--velocity 0.138] [--record 0.2]
+
+About 8 minutes on one core (preparation 4.5 min).  No assertions: this is a
+measurement; the README's table ("Scenes and the force plate") came from it.
+"""
+import argparse
+import time
+import warnings
+
+import numpy as np
+from scipy import signal
+
+from basalseis import scenes
+from basalseis.simulation import modal_mass, plate_resonance, prepare
+
+RATE = 100e3
+
+
+def _metrics(force, f_res):
+    f, p = signal.welch(force - force.mean(), RATE, window="hann", nperseg=len(force) // 8)
+    ring = (f > 0.5 * f_res) & (f < 1.5 * f_res)
+    low = (f > 10) & (f < 0.2 * f_res)
+    mid = (f > 100) & (f < 2e4)
+    return {"peak/median": p[ring].max() / np.median(p[mid]),
+            "ring power": np.trapezoid(p[ring], f[ring]),
+            "low power": np.trapezoid(p[low], f[low]),
+            "Lambda": np.trapezoid(p, f) / force.mean() ** 2,
+            "f_mean": np.trapezoid(f * p, f) / np.trapezoid(p, f)}
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--velocity", type=float, default=0.138, help="top-plate velocity [m/s]")
+    parser.add_argument("--record", type=float, default=0.2, help="record per plate [s]")
+    args = parser.parse_args()
+    warnings.simplefilter("ignore", scenes.SmallDomainWarning)
+    cell = scenes.shear_cell(wall_velocity=args.velocity, size=(8, 8), height=10, seed=0)
+    start = time.time()
+    sim, info = prepare(cell, max_blocks=4)
+    print(f"prepared: {sim.time:.3f} s simulated, {time.time() - start:.0f} s wall, "
+          f"steady {info['steady']}")
+    n_per = max(1, round(1 / (RATE * sim.dt)))
+    sim.set_timestep(1 / (RATE * n_per))
+    state = sim.get_state()
+    f_res, prominence, _ = plate_resonance(cell, sim, info["plate_mass"])
+    print(f"plate resonance {f_res:.0f} Hz, velocity-PSD peak / median {prominence:.0f}")
+    plate, mode = info["plate_mass"], modal_mass(cell, info)
+    cases = [("free", None), ("mu 0.2 of the plate", (plate, 0.2)),
+             ("mu 0.2 of the mode", (mode, 0.2)), ("mu 0.6 of the mode", (mode, 0.6))]
+    for name, absorber in cases:
+        sim.set_state(state)
+        if absorber is not None:
+            sim.set_top_plate_absorber(*scenes.tune_absorber(absorber[0], f_res, absorber[1]))
+        t0 = time.time()
+        rec = sim.record(int(round(args.record * RATE)), n_per)
+        force = -rec["inst"].sum(axis=1)[:, 1]
+        m = _metrics(force, f_res)
+        print(f"{name:22s} " + " ".join(f"{k} {v:.4g}" for k, v in m.items())
+              + f"  ({time.time() - t0:.0f} s wall)")
+
+
+if __name__ == "__main__":
+    main()
