@@ -10,7 +10,11 @@ Steps (seed: Simulation Setup, Wall Analyses):
 1. **Preparation.** Grains start on a loose lattice and settle under gravity
    on the force plate.  A shear cell then gets its rigid top plate, pressed
    with ``pressure`` and sheared at ``wall_velocity``; a chute is tilted to
-   ``destabilise_angle`` for one block and then held at ``angle``.
+   ``destabilise_angle`` for one block and then held at ``angle``.  A shear
+   cell with ``plate_absorber > 0`` gets its tuned mass damper after the
+   first block of step 2, once the plate has landed: :func:`plate_resonance`
+   measures the plate's ringing frequency on the bed and
+   :func:`basalseis.scenes.tune_absorber` tunes the absorber to it.
 2. **Steady state first.** The scene runs in blocks (shear cell: one unit of
    shear strain, ``H / V``; chute: ``sqrt(H / g)``), each measured in
    ``STEADY_SUB_BLOCKS`` = 10 sub-blocks (:func:`_monitor`): the plate's
