@@ -234,8 +234,9 @@ def _settle(scene, sim, info, max_time=0.5):
 
 
 #: Length of the top plate's resonance measurement, in periods of the
-#: estimate ``sqrt(plate_stiffness / M) / 2 pi`` (which is 2-3x above the
-#: real resonance), and the number of Welch segments it is cut into.
+#: estimate ``sqrt(plate_stiffness / M) / 2 pi`` (5-6x above the real
+#: resonance in an 8 d cell: 5.6 kHz against 0.96-1.04 kHz), and the number
+#: of Welch segments it is cut into.
 RESONANCE_PERIODS = 256
 RESONANCE_SEGMENTS = 4
 
@@ -272,9 +273,8 @@ def plate_resonance(scene, sim, mass):
     frequency : float
         Peak frequency [Hz].
     prominence : float
-        Peak power over the median power of the searched band (a free plate
-        on a quiet bed: tens; an agitated bed at I ~ 0.1 smears the mode:
-        a few).
+        Peak power over the median power of the searched band (an 8 d cell
+        at I = 3e-3 to 1e-2: 120-550).
     duration : float
         Simulated time the measurement took [s].
     """
@@ -485,10 +485,11 @@ def _attrs(scene, sim, info, sample_rate, n_per, sampling):
         attrs["top_plate_absorber_stiffness"] = absorber["stiffness"]
         attrs["top_plate_absorber_damping"] = absorber["damping"]
         if absorber["mass"] > 0:
-            # the measured resonance the absorber was tuned to (tune_absorber inverted)
-            ratio = absorber["mass"] / info["plate_mass"]
-            attrs["top_plate_resonance"] = ((1 + ratio) * math.sqrt(absorber["stiffness"]
-                                            / absorber["mass"]) / (2 * math.pi))
+            # the measured resonance the absorber was tuned to (tune_absorber inverted:
+            # f_p = (1 + mu) f_a, mu the scene's ratio to the mode's mass)
+            attrs["top_plate_resonance"] = ((1 + scene.plate_absorber)
+                                            * math.sqrt(absorber["stiffness"] / absorber["mass"])
+                                            / (2 * math.pi))
         if "plate_resonance_prominence" in info:
             attrs["top_plate_resonance_prominence"] = float(info["plate_resonance_prominence"])
     return attrs

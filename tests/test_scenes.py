@@ -244,6 +244,12 @@ def test_resume_reproduces_uninterrupted_record(tmp_path):
     for key in ("steady", "steady_blocks", "steady_difference", "steady_limit", "steady_trend",
                 "top_plate_absorber_mass", "top_plate_absorber_stiffness", "top_plate_resonance"):
         np.testing.assert_array_equal(resumed.attrs[key], full.attrs[key])
+    # the stored resonance is the one the absorber was tuned to (mu = 0.2 of the mode's mass)
+    mass = full.attrs["top_plate_absorber_mass"]
+    _, stiffness, damping = basalseis.scenes.tune_absorber(mass / 0.2,
+                                                           full.attrs["top_plate_resonance"], 0.2)
+    assert stiffness == pytest.approx(full.attrs["top_plate_absorber_stiffness"], rel=1e-12)
+    assert damping == pytest.approx(full.attrs["top_plate_absorber_damping"], rel=1e-12)
     unsteady = sum(issubclass(w.category, SteadyStateWarning) for w in caught)
     assert unsteady == 2 * (1 - full.attrs["steady"])  # full and part; the resume prepares nothing
 
