@@ -1,7 +1,11 @@
 """Numba compilation flags, in one place.
 
 ``cache=True`` keys on a function's bytecode, not on these flags: after
-changing them, clear the ``__pycache__`` ``*.nbi``/``*.nbc`` files.
+changing them, clear the ``__pycache__`` ``*.nbi``/``*.nbc`` files.  Clear
+them too after editing a kernel that another module's kernel calls: a
+cache is checked against its own source file only, so
+``engine.advance`` keeps an edited ``plates`` kernel's old code (seen
+with the top plate's absorber).  A fresh install is not affected.
 
 ``fastmath`` allows reassociation and contraction (fused multiply-add) but not
 ``nnan``/``ninf``: the blow-up checks rely on ``abs(total) < inf`` being false
