@@ -1,11 +1,17 @@
 """Numba compilation flags, in one place.
 
-``cache=True`` keys on a function's bytecode, not on these flags: after
-changing them, clear the ``__pycache__`` ``*.nbi``/``*.nbc`` files.  Clear
-them too after editing a kernel that another module's kernel calls: a
-cache is checked against its own source file only, so
-``engine.advance`` keeps an edited ``plates`` kernel's old code (seen
-with the top plate's absorber).  A fresh install is not affected.
+**Stale caches.** Numba's ``cache=True`` checks a cached kernel against
+its own source file only.  A kernel that calls a kernel of another module
+(``engine.advance`` inlines the ``plates`` and ``contact`` kernels) keeps
+the old callee's code after the callee's file changes: seen with the top
+plate's absorber, whose first experiment silently ran the old plate.  With
+the editable install of the README, a ``git pull`` can do this.  So at
+import :func:`clear_stale_caches` hashes every basalseis source that
+compiles kernels (with the Numba version and the flags below) and, when the
+hash differs from the one stamped in ``basalseis/__pycache__``, deletes the
+package's cached kernels (``*.nbi``/``*.nbc``), which then compile afresh
+(about a minute).  With ``NUMBA_CACHE_DIR`` set the caches live elsewhere
+and are not touched: clear them yourself after an upgrade.
 
 ``fastmath`` allows reassociation and contraction (fused multiply-add) but not
 ``nnan``/``ninf``: the blow-up checks rely on ``abs(total) < inf`` being false
@@ -49,9 +55,63 @@ SPIN = _spins()
 if "GOMP_SPINCOUNT" not in os.environ:
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
+import hashlib  # noqa: E402
+from pathlib import Path  # noqa: E402
+
 import numba  # noqa: E402
 
 FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
+
+#: The package directory whose ``__pycache__`` folders hold the cached kernels.
+PACKAGE = Path(__file__).resolve().parent
+#: File in ``PACKAGE/__pycache__`` holding the hash the cached kernels were compiled from.
+STAMP = "numba_sources.sha256"
+
+
+def kernel_sources(package=PACKAGE):
+    """The package's source files that compile Numba kernels (they import this module)."""
+    found = []
+    for path in sorted(package.rglob("*.py")):
+        text = path.read_text(encoding="utf-8")
+        if path.name == "_numba.py" or "_numba import" in text:
+            found.append(path)
+    return found
+
+
+def clear_stale_caches(package=PACKAGE):
+    """Delete the package's cached kernels if any kernel source changed since they were built.
+
+    Returns the number of cache files deleted (0 when the stamp matched).  A
+    read-only installation is left as it is.
+    """
+    digest = hashlib.sha256(f"numba {numba.__version__} {sorted(FASTMATH)}".encode())
+    for path in kernel_sources(package):
+        digest.update(str(path.relative_to(package)).encode())
+        digest.update(path.read_bytes())
+    digest = digest.hexdigest()
+    stamp = package / "__pycache__" / STAMP
+    try:
+        if stamp.read_text().strip() == digest:
+            return 0
+    except OSError:
+        pass
+    removed = 0
+    try:
+        for cache in package.rglob("__pycache__"):
+            for path in list(cache.glob("*.nbi")) + list(cache.glob("*.nbc")):
+                path.unlink(missing_ok=True)
+                removed += 1
+        stamp.parent.mkdir(exist_ok=True)
+        tmp = stamp.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(digest + "\n")
+        os.replace(tmp, stamp)
+    except OSError:
+        pass  # read-only installation: nothing to clear, nothing to stamp
+    return removed
+
+
+if "NUMBA_CACHE_DIR" not in os.environ:
+    clear_stale_caches()
 
 #: Options for small scalar kernels (LLVM inlines them into their callers).
 KERNEL = dict(cache=True, fastmath=FASTMATH, inline="always")
