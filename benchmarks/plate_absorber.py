@@ -15,11 +15,15 @@ for each top plate:
 For each it prints the resonance peak of the force PSD over its median
 (100 Hz - 20 kHz), the force power in 0.5-1.5 f_res and in 10 Hz - 0.2 f_res
 [N^2], Lambda (the PSD integral over <F>^2, the whole band) and the mean
-frequency f_mean [Hz] (Welch, 8 Hann segments).  Run:
+frequency f_mean [Hz] (Welch, 8 Hann segments).  ``--chute`` instead records
+an 8 d x 8 d x 20 d chute at 20 degrees (free surface, no top plate) and prints
+the highest force-PSD bin between 200 Hz and 2 kHz over the median there (the
+same ratio for the cell's free plate: 48).  Run:
 
     NUMBA_NUM_THREADS=1 python benchmarks/plate_absorber.py [--velocity 0.138] [--record 0.2]
+    NUMBA_NUM_THREADS=1 python benchmarks/plate_absorber.py --chute
 
-About 8 minutes on one core (preparation 4.5 min).  No assertions: this is a
+About 8 minutes on one core each (the cell's preparation 4.5 min).  No assertions: this is a
 measurement; the README's table ("Scenes and the force plate") came from it.
 """
 import argparse
@@ -30,7 +34,7 @@ import numpy as np
 from scipy import signal
 
 from basalseis import scenes
-from basalseis.simulation import modal_mass, plate_resonance, prepare
+from basalseis.simulation import modal_mass, plate_resonance, prepare, simulate
 
 RATE = 100e3
 
@@ -47,12 +51,34 @@ def _metrics(force, f_res):
             "f_mean": np.trapezoid(f * p, f) / np.trapezoid(p, f)}
 
 
+def _peak_over_median(force):
+    """Highest Welch bin in 200 Hz - 2 kHz over the median there, and its frequency [Hz]."""
+    f, p = signal.welch(force - force.mean(), RATE, window="hann", nperseg=len(force) // 8)
+    band = (f > 200) & (f < 2000)
+    k = np.argmax(np.where(band, p, 0))
+    return p[k] / np.median(p[band]), f[k]
+
+
+def chute(duration):
+    """The chute: no top plate, so no coherent compression mode."""
+    scene = scenes.inclined_chute(size=(8, 8), height=20, angle=20.0, seed=0)
+    start = time.time()
+    ds = simulate(scene, duration=duration, sample_rate=RATE, max_blocks=4)
+    ratio, peak = _peak_over_median(ds["force_y"].values)
+    print(f"chute 8x8x20 d at 20 degrees: steady {ds.attrs['steady']}, {time.time() - start:.0f} s "
+          f"wall; force PSD peak {peak:.0f} Hz at {ratio:.1f}x the 200 Hz - 2 kHz median")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--velocity", type=float, default=0.138, help="top-plate velocity [m/s]")
     parser.add_argument("--record", type=float, default=0.2, help="record per plate [s]")
+    parser.add_argument("--chute", action="store_true", help="record the chute instead")
     args = parser.parse_args()
     warnings.simplefilter("ignore", scenes.SmallDomainWarning)
+    if args.chute:
+        chute(args.record)
+        return
     cell = scenes.shear_cell(wall_velocity=args.velocity, size=(8, 8), height=10, seed=0)
     start = time.time()
     sim, info = prepare(cell, max_blocks=4)
@@ -74,6 +100,7 @@ def main():
         rec = sim.record(int(round(args.record * RATE)), n_per)
         force = -rec["inst"].sum(axis=1)[:, 1]
         m = _metrics(force, f_res)
+        m["peak/median 0.2-2 kHz"] = _peak_over_median(force)[0]
         print(f"{name:22s} " + " ".join(f"{k} {v:.4g}" for k, v in m.items())
               + f"  ({time.time() - t0:.0f} s wall)")
 

@@ -197,3 +197,24 @@ def test_tuned_absorber_matches_two_degree_of_freedom_response(ratio):
     assert _forced_plate_amplitude(w, True) == pytest.approx(exact, rel=0.01)
     if ratio == 1.0:
         assert _forced_plate_amplitude(w, False) > 10 * exact
+
+
+def test_absorber_needs_a_top_plate_and_sane_numbers():
+    from basalseis import Material
+    from basalseis.dem import System
+
+    sim = System(box=(0.05, 0.05, 0.05), periodic=(True, False, True),
+                 material=Material(D, 1050.0))
+    sim.add_particles(np.array([[0.01, 0.04, 0.01], [0.03, 0.04, 0.03]]), R, fixed=[True, True])
+    with pytest.raises(ValueError, match="no top plate"):
+        sim.set_top_plate_absorber(1e-3, 1.0, 0.1)
+    sim.set_top_plate([0, 1], velocity_x=0.1, pressure=100.0, mass=1e-3)
+    with pytest.raises(ValueError, match="stiffness must be finite and >= 0"):
+        sim.set_top_plate_absorber(1e-3, -1.0, 0.1)
+    with pytest.raises(TypeError, match="damping must be a number"):
+        sim.set_top_plate_absorber(1e-3, 1.0, "0.1")
+    sim.set_top_plate_absorber(2e-4, 5.0, 0.1)
+    assert sim.top_plate_absorber["mass"] == 2e-4 and sim.top_plate_absorber["stretch"] == 0.0
+    sim.set_top_plate_absorber(0.0, 5.0, 0.1)  # mass 0 removes it entirely
+    assert sim.top_plate_absorber == {"mass": 0.0, "stiffness": 0.0, "damping": 0.0,
+                                      "stretch": 0.0, "velocity": 0.0}

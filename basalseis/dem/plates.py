@@ -14,7 +14,7 @@
   load while the bed slowly dilates or compacts (time scales >> tau).
   ``tau = 0`` (rate 0) keeps ``v_slow = 0``: a plain damper on ``v_y``.
   The plate may also carry a **tuned mass damper** (a dynamic vibration
-  absorber, Den Hartog 1956, *Mechanical Vibrations*, ch. 3.3): a point
+  absorber; Den Hartog 1956, *Mechanical Vibrations*, ch. 3): a point
   mass ``m_a`` moving in y only, tied to the plate by a spring ``k_a`` and
   a dashpot ``c_a``.  With ``u = y_a - y_plate`` the pair obeys
 

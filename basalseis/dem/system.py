@@ -542,8 +542,10 @@ class System:
             raise ValueError("set_top_plate_absorber: the system has no top plate; call "
                              "set_top_plate first")
         for name, value in (("mass", mass), ("stiffness", stiffness), ("damping", damping)):
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise TypeError(f"{name} must be a number, got {type(value).__name__}")
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
         r = self._rigid
         r[14], r[15], r[16] = float(mass), float(stiffness), float(damping)
         r[17], r[18] = 0.0, r[1]
