@@ -232,8 +232,8 @@ def shear_cell(diameter=0.005, wall_velocity=1.0, pressure=2000.0, size=SEED_SIZ
         damper acts on the plate's velocity minus its low-passed value (time
         :func:`plate_damping_time`), so it carries no load while the bed
         dilates or compacts.  It removes the plate's ringing on the bed (an
-        8 d x 8 d x 10 d cell at I = 1e-2 shows a resonance near 1 kHz, ten
-        times above the force spectrum around it; 0.3 removes it), but it
+        8 d x 8 d x 10 d cell at I = 1e-2 shows a resonance near 1 kHz, 48x
+        the median force PSD of 200 Hz-2 kHz; 0.3 removes it), but it
         also transmits ``c v`` to the bed below the resonance, where the free
         plate holds the load constant: with 0.3 the force PSD below 100 Hz
         rose about 50-fold in that cell.  Hence the default.
