@@ -7,7 +7,7 @@ the old callee's code after the callee's file changes: seen with the top
 plate's absorber, whose first experiment silently ran the old plate.  With
 the editable install of the README, a ``git pull`` can do this.  So at
 import :func:`clear_stale_caches` hashes every basalseis source that
-compiles kernels (with the Numba version and the flags below) and, when the
+compiles kernels (this file and its flags included) and, when the
 hash differs from the one stamped in ``basalseis/__pycache__``, deletes the
 package's cached kernels (``*.nbi``/``*.nbc``), which then compile afresh
 (about a minute).  With ``NUMBA_CACHE_DIR`` set the caches live elsewhere
@@ -69,11 +69,20 @@ STAMP = "numba_sources.sha256"
 
 
 def kernel_sources(package=PACKAGE):
-    """The package's source files that compile Numba kernels (they import this module)."""
+    """The package's source files that compile Numba kernels (they import this module).
+
+    Hidden files (editor locks such as ``.#engine.py``) and files that cannot
+    be read are skipped.
+    """
     found = []
     for path in sorted(package.rglob("*.py")):
-        text = path.read_text(encoding="utf-8")
-        if path.name == "_numba.py" or "_numba import" in text:
+        if path.name.startswith("."):
+            continue
+        try:
+            text = path.read_bytes()
+        except OSError:
+            continue
+        if path.name == "_numba.py" or b"_numba import" in text:
             found.append(path)
     return found
 
@@ -81,19 +90,29 @@ def kernel_sources(package=PACKAGE):
 def clear_stale_caches(package=PACKAGE):
     """Delete the package's cached kernels if any kernel source changed since they were built.
 
-    Returns the number of cache files deleted (0 when the stamp matched).  A
-    read-only installation is left as it is.
+    The hash covers the kernel sources (this file's flags included).  Numba's
+    version is not part of it: Numba's own index already rejects a cache of
+    another version, and two environments sharing one editable checkout
+    would otherwise wipe each other's caches.  Returns the number of cache
+    files deleted (0 when the stamp matched).  A read-only installation is
+    left as it is.  Known limit: a process that imported the old sources
+    before a ``git pull`` and compiles after it can still save stale code
+    under the new stamp; restart long-running workers after updating.
     """
-    digest = hashlib.sha256(f"numba {numba.__version__} {sorted(FASTMATH)}".encode())
+    digest = hashlib.sha256()
     for path in kernel_sources(package):
+        try:
+            source = path.read_bytes()
+        except OSError:
+            continue
         digest.update(str(path.relative_to(package)).encode())
-        digest.update(path.read_bytes())
+        digest.update(source)
     digest = digest.hexdigest()
     stamp = package / "__pycache__" / STAMP
     try:
         if stamp.read_text().strip() == digest:
             return 0
-    except OSError:
+    except (OSError, UnicodeDecodeError):
         pass
     removed = 0
     try:

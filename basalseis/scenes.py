@@ -158,7 +158,8 @@ class ShearCell(Scene):
         _number("pressure", self.pressure, lo=0, lo_open=True, unit="Pa")
         _number("detached_fraction", self.detached_fraction, lo=0, hi=1)
         _number("plate_damping", self.plate_damping, lo=0, unit="(critical damping ratio)")
-        _number("plate_absorber", self.plate_absorber, lo=0, hi=1, unit="(absorber / plate mass)")
+        _number("plate_absorber", self.plate_absorber, lo=0, hi=1,
+                unit="(absorber mass / mass of the plate-and-bed mode)")
 
     @property
     def shear_rate(self):
@@ -396,7 +397,8 @@ def plate_stiffness(scene):
     """Rough normal stiffness of the bed under the top plate [N m^-1].
 
     ``kn (Lx Lz / d^2) / (H / d)``: Lx Lz/d^2 columns of H/d contacts in
-    series.  Only used to scale the top plate's damper (``plate_damping``).
+    series.  Used to scale the top plate's damper (``plate_damping``) and as
+    the first estimate of its resonance (:func:`basalseis.simulation.plate_resonance`).
     It overestimates the real stiffness (a bed under 2 kPa has fewer load
     paths than that): the 8 d x 8 d x 10 d cell rings at about 1 kHz, not
     the 2.7 kHz this gives with a third of the bed's mass on the plate.

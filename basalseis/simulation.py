@@ -236,7 +236,7 @@ def _settle(scene, sim, info, max_time=0.5):
 #: Length of the top plate's resonance measurement, in periods of the
 #: estimate ``sqrt(plate_stiffness / M) / 2 pi`` (5-6x above the real
 #: resonance in an 8 d cell: 5.6 kHz against 0.96-1.04 kHz), and the number
-#: of Welch segments it is cut into.
+#: of Welch segment lengths in the record (segments overlap by half).
 RESONANCE_PERIODS = 256
 RESONANCE_SEGMENTS = 4
 
@@ -263,7 +263,8 @@ def plate_resonance(scene, sim, mass):
     the system for ``RESONANCE_PERIODS`` periods of the estimate
     ``f_est = sqrt(plate_stiffness(scene) / M) / 2 pi``, samples the plate's
     y velocity at about 20 f_est, and takes the peak of its Welch spectrum
-    (``RESONANCE_SEGMENTS`` Hann segments, peak refined by a parabola through
+    (Hann segments of 1 / ``RESONANCE_SEGMENTS`` of the record, 50 % overlap;
+    peak refined by a parabola through
     the log power of the three highest bins) between f_est / 30 and
     1.5 f_est.  The run only reads the state (it advances it like
     ``sim.run``).
@@ -329,7 +330,9 @@ def prepare(scene, progress=False, steady_tolerance=0.05, max_blocks=20):
     bar = _progress(max_blocks * block, "steady state", progress)
     prev = _monitor(scene, sim, info, block)
     if isinstance(scene, ShearCell) and scene.plate_absorber > 0:
-        # the plate has landed: measure its ringing on the bed and damp it
+        # the plate has landed: measure its ringing on the bed and damp it.  The first
+        # stationarity comparison then spans this change; it compares means, which the
+        # absorber (no static load) leaves alone.
         frequency, prominence, _ = plate_resonance(scene, sim, info["plate_mass"])
         sim.set_top_plate_absorber(*tune_absorber(modal_mass(scene, info), frequency,
                                                   scene.plate_absorber))

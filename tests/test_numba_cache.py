@@ -20,6 +20,8 @@ def _caches(root, names=("engine.advance-1.py311.nbi", "engine.advance-1.py311.1
 
 def test_kernel_sources_are_the_modules_that_import_the_flags(tmp_path):
     root = _fake_package(tmp_path)
+    # an editor's lock file: a dangling symlink that must not break the import
+    (root / "dem" / ".#engine.py").symlink_to(root / "nowhere")
     assert [p.name for p in kernel_sources(root)] == ["_numba.py", "engine.py", "plates.py"]
 
 

@@ -183,8 +183,10 @@ def test_tuned_absorber_matches_two_degree_of_freedom_response(ratio):
     (K_a - w^2 m_a))| with K_a = k_a + i w c_a.  At the plate's own frequency
     (ratio 1) the free plate's amplitude grows without bound, the tuned one
     stays below Den Hartog's ~3.3.  The transient decays as exp(-zeta w t),
-    zeta ~ 0.1 of the coupled modes: after 30 periods it is < 1e-7; 1 % covers
-    the Verlet error at dt = T/200."""
+    zeta ~ 0.1 of the coupled modes: after 30 periods it is < 1e-7.  What is
+    left is the dashpot's first-order error (it sees half-step velocities),
+    about zeta_a omega dt ~ 0.7 % at dt = T/200 (measured 0.69-0.73 %), under
+    the 1 % bound."""
     from basalseis.scenes import tune_absorber
 
     k, m = 1e6, 4e-3

@@ -244,7 +244,8 @@ def test_resume_reproduces_uninterrupted_record(tmp_path):
     for key in ("steady", "steady_blocks", "steady_difference", "steady_limit", "steady_trend",
                 "top_plate_absorber_mass", "top_plate_absorber_stiffness", "top_plate_resonance"):
         np.testing.assert_array_equal(resumed.attrs[key], full.attrs[key])
-    # the stored resonance is the one the absorber was tuned to (mu = 0.2 of the mode's mass)
+    # the stored resonance is the one the absorber was tuned to (mu = 0.2 of the mode's mass);
+    # a resumed file keeps the attributes of its first run, so this checks _attrs' inversion
     mass = full.attrs["top_plate_absorber_mass"]
     _, stiffness, damping = basalseis.scenes.tune_absorber(mass / 0.2,
                                                            full.attrs["top_plate_resonance"], 0.2)
@@ -261,7 +262,10 @@ def test_plate_absorber_damps_the_plate_ringing():
     absorber is tuned to the measured peak; from the same state, its plate's
     velocity PSD at the peak is several times lower than the free plate's
     (measured 6x over 0.1 s; the bound of 2x leaves room for the 0.05 s
-    records' chi-square scatter, about 25 % per bin with 4 Hann segments)."""
+    records' chi-square scatter: Welch's segments of a quarter record with
+    50 % overlap, 7 of them but about 4-5 independent, about 45 % per bin,
+    so even a 1.5-sigma dip in the free plate's and rise in the damped
+    plate's peak bins leaves 6x / (1.7 * 1.7) = 2x)."""
     from scipy import signal
 
     from basalseis.simulation import modal_mass, prepare
