@@ -1,0 +1,47 @@
+"""How far a small monodisperse shear cell compacts after it passes the stationarity test.
+
+Prepares a dry 8 d x 8 d x 10 d cell of 5 mm grains (P = 2000 Pa, seed 3) with
+``basalseis.simulation.prepare`` (at most 3 blocks), then shears it for
+``--units`` strain units (H / V each) and prints the top plate's mean height
+[d] per unit against the first: how much it sinks as the bed crystallises.
+``--detached`` sets the top plate's ``detached_fraction`` (default 0.1), the
+seed's device against crystallised states.  Run:
+
+    NUMBA_NUM_THREADS=1 python benchmarks/small_cell_compaction.py --detached 0.1 [--velocity 2.0] [--units 30]
+
+About 3 minutes on one core at V = 2 m/s.  No assertions: a measurement (README,
+"Scenes and the force plate").
+"""
+import argparse
+import time
+import warnings
+
+import numpy as np
+
+from basalseis.scenes import SmallDomainWarning, shear_cell
+from basalseis.simulation import prepare
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--detached", type=float, default=0.1, help="detached_fraction")
+    parser.add_argument("--velocity", type=float, default=2.0, help="top-plate velocity [m/s]")
+    parser.add_argument("--units", type=int, default=30, help="strain units after the test")
+    args = parser.parse_args()
+    warnings.simplefilter("ignore", SmallDomainWarning)
+    cell = shear_cell(size=(8, 8), height=10, wall_velocity=args.velocity, seed=3,
+                      detached_fraction=args.detached)
+    start = time.time()
+    sim, info = prepare(cell, max_blocks=3)
+    unit = cell.height * cell.diameter / args.velocity
+    n_per = max(1, int(round(unit / 20 / sim.dt)))
+    height = np.array([sim.record(20, n_per)["top"][:, 0].mean() for _ in range(args.units)])
+    height /= cell.diameter
+    print(f"detached_fraction {args.detached}, V {args.velocity} m/s: steady {info['steady']} after "
+          f"{info['blocks']} blocks; top plate moved {height[-2:].mean() - height[:2].mean():+.3f} d "
+          f"over {args.units} strain units ({time.time() - start:.0f} s wall)")
+    print("height per strain unit [d]:", np.round(height - height[0], 3))
+
+
+if __name__ == "__main__":
+    main()
