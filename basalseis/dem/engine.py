@@ -149,7 +149,7 @@ def _pair_forces_for(frictional):
     scene carries no tangential branches (measured: 5 % faster pair loop)."""
 
     @njit(**PARALLEL)
-    def pair_forces_(x, v, w, f, tq, radius, invm, invi, gravity, start, nbr, hist, touch, rows,
+    def pair_forces_(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows,
                      fbuf, tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, bad):
         """See :func:`pair_forces`."""
         hdt = 0.5 * dt
@@ -157,6 +157,12 @@ def _pair_forces_for(frictional):
         for c in prange(rows.shape[0] - 1):
             fb = fbuf[c]
             tb = tbuf[c]
+            # scratch of the row's pairs in contact: list index and separation
+            longest = 0
+            for i in range(rows[c], rows[c + 1]):
+                longest = max(longest, start[i + 1] - start[i])
+            hit = np.empty(longest + 1, np.int64)
+            sep = np.empty((longest + 1, 4))
             for i in range(rows[c], rows[c + 1]):
                 if start[i] == start[i + 1]:
                     continue
@@ -169,11 +175,10 @@ def _pair_forces_for(frictional):
                 vi0 = v[i, 0]
                 vi1 = v[i, 1]
                 vi2 = v[i, 2]
-                gi = hdt if mi > 0.0 else 0.0
                 # prediction of v_i at t + dt (dashpots), see the docstring
-                pi0 = hdt * f[i, 0] * mi + gi * gravity[0]
-                pi1 = hdt * f[i, 1] * mi + gi * gravity[1]
-                pi2 = hdt * f[i, 2] * mi + gi * gravity[2]
+                pi0 = hdt * acc[i, 0]
+                pi1 = hdt * acc[i, 1]
+                pi2 = hdt * acc[i, 2]
                 wi0 = ri * w[i, 0]
                 wi1 = ri * w[i, 1]
                 wi2 = ri * w[i, 2]
@@ -181,9 +186,9 @@ def _pair_forces_for(frictional):
                 qi1 = 0.0
                 qi2 = 0.0
                 if frictional:
-                    qi0 = hdt * ri * tq[i, 0] * invi[i]
-                    qi1 = hdt * ri * tq[i, 1] * invi[i]
-                    qi2 = hdt * ri * tq[i, 2] * invi[i]
+                    qi0 = hdt * acc[i, 3]
+                    qi1 = hdt * acc[i, 4]
+                    qi2 = hdt * acc[i, 5]
                 # forces and torques on i, summed over the row
                 fxi = 0.0
                 fyi = 0.0
@@ -191,6 +196,10 @@ def _pair_forces_for(frictional):
                 txi = 0.0
                 tyi = 0.0
                 tzi = 0.0
+                # pass 1: separations; the pairs in contact are gathered without a
+                # branch (a branch on contact is mispredicted for about half of
+                # the listed pairs: measured 6 ns per pair)
+                nhit = 0
                 for k in range(start[i], start[i + 1]):
                     j = nbr[k]
                     d0 = x[j, 0] - xi0
@@ -199,14 +208,17 @@ def _pair_forces_for(frictional):
                     d0 = min_image(d0, box[0], hbox[0])
                     d1 = min_image(d1, box[1], hbox[1])
                     d2 = min_image(d2, box[2], hbox[2])
-                    rj = radius[j]
-                    rsum = ri + rj
+                    rsum = ri + radius[j]
                     dist2 = d0 * d0 + d1 * d1 + d2 * d2
-                    ur0 = vi0 - v[j, 0]
-                    ur1 = vi1 - v[j, 1]
-                    ur2 = vi2 - v[j, 2]
-                    if dist2 >= rsum * rsum:
-                        if touch[k] and dt > 0.0:
+                    hit[nhit] = k
+                    sep[nhit, 0] = d0
+                    sep[nhit, 1] = d1
+                    sep[nhit, 2] = d2
+                    sep[nhit, 3] = dist2
+                    apart = dist2 >= rsum * rsum
+                    nhit += 1 - np.int64(apart)
+                    if apart & touch[k]:  # no short circuit: one branch, rarely taken
+                        if dt > 0.0:
                             # the contact ended during the last step
                             touch[k] = False
                             if frictional:
@@ -218,7 +230,8 @@ def _pair_forces_for(frictional):
                             nx = d0 * inv
                             ny = d1 * inv
                             nz = d2 * inv
-                            un = ur0 * nx + ur1 * ny + ur2 * nz
+                            un = ((vi0 - v[j, 0]) * nx + (vi1 - v[j, 1]) * ny
+                                  + (vi2 - v[j, 2]) * nz)
                             eta_n = c_e * np.sqrt(kn / (mi + invm[j]))
                             fn = end_correction(dist - rsum, un, kn, eta_n, dt)
                             if fn != 0.0:
@@ -228,7 +241,19 @@ def _pair_forces_for(frictional):
                                 fb[j, 0] += fn * nx
                                 fb[j, 1] += fn * ny
                                 fb[j, 2] += fn * nz
-                        continue
+                # pass 2: the contacts
+                for q in range(nhit):
+                    k = hit[q]
+                    j = nbr[k]
+                    d0 = sep[q, 0]
+                    d1 = sep[q, 1]
+                    d2 = sep[q, 2]
+                    dist2 = sep[q, 3]
+                    rj = radius[j]
+                    rsum = ri + rj
+                    ur0 = vi0 - v[j, 0]
+                    ur1 = vi1 - v[j, 1]
+                    ur2 = vi2 - v[j, 2]
                     dist = np.sqrt(dist2)
                     delta = rsum - dist
                     mj = invm[j]
@@ -242,10 +267,9 @@ def _pair_forces_for(frictional):
                     # half-step relative velocities (u: they stretch the spring) and
                     # velocities predicted at t + dt with the last accelerations (v:
                     # they drive the dashpots, second-order restitution, no dt/2 lag)
-                    gj = hdt if mj > 0.0 else 0.0
-                    vr0 = ur0 + pi0 - (hdt * f[j, 0] * mj + gj * gravity[0])
-                    vr1 = ur1 + pi1 - (hdt * f[j, 1] * mj + gj * gravity[1])
-                    vr2 = ur2 + pi2 - (hdt * f[j, 2] * mj + gj * gravity[2])
+                    vr0 = ur0 + pi0 - hdt * acc[j, 0]
+                    vr1 = ur1 + pi1 - hdt * acc[j, 1]
+                    vr2 = ur2 + pi2 - hdt * acc[j, 2]
                     us0 = 0.0
                     us1 = 0.0
                     us2 = 0.0
@@ -256,10 +280,9 @@ def _pair_forces_for(frictional):
                         us0 = wi0 + rj * w[j, 0]
                         us1 = wi1 + rj * w[j, 1]
                         us2 = wi2 + rj * w[j, 2]
-                        mij = hdt * rj * invi[j]
-                        vs0 = us0 + qi0 + mij * tq[j, 0]
-                        vs1 = us1 + qi1 + mij * tq[j, 1]
-                        vs2 = us2 + qi2 + mij * tq[j, 2]
+                        vs0 = us0 + qi0 + hdt * acc[j, 3]
+                        vs1 = us1 + qi1 + hdt * acc[j, 4]
+                        vs2 = us2 + qi2 + hdt * acc[j, 5]
                     fresh = not touch[k]
                     if fresh and dt > 0.0:
                         touch[k] = True
@@ -296,10 +319,14 @@ _PAIR_FORCES_SMOOTH = _pair_forces_for(False)
 
 
 @njit(**SERIAL)
-def pair_forces(x, v, w, f, tq, radius, invm, invi, gravity, start, nbr, hist, touch, rows, fbuf,
+def pair_forces(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, fbuf,
                 tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, frictional, bad):
     """Contact forces of all listed pairs into per-chunk buffers.
 
+    ``acc`` (N, 6) holds each particle's acceleration of the last force
+    evaluation, ``f/m + g`` [m s^-2] and ``r tau / I`` [m s^-2] (zero for
+    fixed particles; see :func:`accelerations`): the dashpots use the
+    velocities predicted from it at t + dt.
     ``rows[c]:rows[c+1]`` are the list rows of chunk ``c``; ``fbuf[c]`` and
     ``tbuf[c]`` (N, 3) receive its forces [N] and torques [N m] and must be
     zero on entry.  ``dt`` is the history increment time [s] (0 for a
@@ -307,17 +334,48 @@ def pair_forces(x, v, w, f, tq, radius, invm, invi, gravity, start, nbr, hist, t
     contact flags ``touch``, see :mod:`basalseis.dem.contact`).
     """
     if frictional:
-        _PAIR_FORCES_FRICTIONAL(x, v, w, f, tq, radius, invm, invi, gravity, start, nbr, hist,
-                                touch, rows, fbuf, tbuf, box, periodic, kn, c_e, kt, etat_ratio,
-                                mu, dt, bad)
+        _PAIR_FORCES_FRICTIONAL(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows,
+                                fbuf, tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, bad)
     else:
-        _PAIR_FORCES_SMOOTH(x, v, w, f, tq, radius, invm, invi, gravity, start, nbr, hist,
-                            touch, rows, fbuf, tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu,
-                            dt, bad)
+        _PAIR_FORCES_SMOOTH(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows,
+                            fbuf, tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, bad)
+
+
+@njit(**KERNEL)
+def _acceleration_one(i, fx, fy, fz, tx, ty, tz, invm, invi, radius, gravity, acc):
+    """Row ``i`` of :func:`accelerations` from its force [N] and torque [N m]."""
+    mi = invm[i]
+    if mi > 0.0:
+        acc[i, 0] = fx * mi + gravity[0]
+        acc[i, 1] = fy * mi + gravity[1]
+        acc[i, 2] = fz * mi + gravity[2]
+    else:
+        acc[i, 0] = 0.0
+        acc[i, 1] = 0.0
+        acc[i, 2] = 0.0
+    ri = radius[i] * invi[i]
+    acc[i, 3] = ri * tx
+    acc[i, 4] = ri * ty
+    acc[i, 5] = ri * tz
+
+
+@njit(**SERIAL)
+def accelerations(f, tq, invm, invi, radius, gravity, acc):
+    """Accelerations the pair loop predicts velocities with (``acc``, (N, 6)).
+
+    ``acc[i, :3] = f_i / m_i + g`` [m s^-2] for a free particle (0 for a
+    fixed one: its velocity is not predicted) and ``acc[i, 3:] = r_i tau_i
+    / I_i`` [m s^-2], the acceleration of its surface from its torque.  The
+    fluid force is not included (as before this array existed: the
+    prediction only removes the dashpots' half-step lag).
+    """
+    for i in range(f.shape[0]):
+        _acceleration_one(i, f[i, 0], f[i, 1], f[i, 2], tq[i, 0], tq[i, 1], tq[i, 2], invm,
+                          invi, radius, gravity, acc)
 
 
 @njit(**PARALLEL)
-def reduce_kick(x, v, w, f, tq, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt, bounds,
+def reduce_kick(x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt, bounds,
                 wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
                 kn, c_e, kt, etat_ratio, mu, hdt, frictional, kick, bad,
                 drift, box, periodic, x_build, half_skin2, maxdisp, fext):
@@ -329,6 +387,7 @@ def reduce_kick(x, v, w, f, tq, fbuf, tbuf, invm, invi, radius, fixed, gravity, 
     over the particles per step instead of two; same arithmetic as calling
     :func:`kick_drift` afterwards), and ``maxdisp`` is filled as there.
     ``fext`` (N, 3) is the fluid force [N] added in the kicks (empty: dry).
+    ``acc`` receives the accelerations of :func:`accelerations`.
     """
     nchunk = fbuf.shape[0]
     wet = fext.shape[0] > 0
@@ -429,6 +488,7 @@ def reduce_kick(x, v, w, f, tq, fbuf, tbuf, invm, invi, radius, fixed, gravity, 
             tq[i, 0] = tx
             tq[i, 1] = ty
             tq[i, 2] = tz
+            _acceleration_one(i, fx, fy, fz, tx, ty, tz, invm, invi, radius, gravity, acc)
             if kick and not fixed[i]:
                 if wet:
                     fx += fext[i, 0]
@@ -529,6 +589,8 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
     maxdisp = np.zeros(nchunk)
     bad = np.zeros((nchunk, 2), np.int64)
     half_skin2 = 0.25 * skin * skin
+    acc = np.empty((x.shape[0], 6))
+    accelerations(f, tq, invm, invi, radius, gravity, acc)
     status[0] = 0
     fused = False
     for s in range(nsteps):
@@ -554,7 +616,7 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
             maxdisp[:] = 0.0
             rigid[6:9] = 0.0
             status[3] += 1
-        pair_forces(x, v, w, f, tq, radius, invm, invi, gravity, start, nbr, hist, touch, rows,
+        pair_forces(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows,
                     fbuf, tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, frictional, bad)
         code, particle = _first_bad(bad)
         if code != 0:
@@ -570,7 +632,7 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
                     return start, nbr, hist, touch, rows, s
         sample = n_per_sample > 0 and (s + 1) % n_per_sample == 0
         fused = s + 1 < nsteps and not sample
-        reduce_kick(x, v, w, f, tq, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt,
+        reduce_kick(x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt,
                     bounds, wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
                     kn, c_e, kt, etat_ratio, mu, dt, frictional, True, bad,
                     fused, box, periodic, x_build, half_skin2, maxdisp, fext)
@@ -615,9 +677,10 @@ def evaluate_forces(x, v, w, f, tq, invm, invi, radius, fixed, gravity, box, per
     springs are cleared by :meth:`basalseis.dem.System._prepare`)."""
     nchunk = bounds.shape[0] - 1
     bad = np.zeros((nchunk, 2), np.int64)
-    pair_forces(x, v, w, f, tq, radius, invm, invi, gravity, start, nbr, hist, touch, rows, fbuf,
+    acc = np.zeros((x.shape[0], 6))  # dt = 0: the prediction is not used
+    pair_forces(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, fbuf,
                 tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, 0.0, frictional, bad)
-    reduce_kick(x, v, w, f, tq, fbuf, tbuf, invm, invi, radius, fixed, gravity, 0.0, bounds,
+    reduce_kick(x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, gravity, 0.0, bounds,
                 wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
                 kn, c_e, kt, etat_ratio, mu, 0.0, frictional, False, bad,
                 False, box, periodic, x, 0.0, np.zeros(nchunk), np.zeros((0, 3)))
