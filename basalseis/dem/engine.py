@@ -161,8 +161,8 @@ def _pair_forces_for(frictional):
             longest = 0
             for i in range(rows[c], rows[c + 1]):
                 longest = max(longest, start[i + 1] - start[i])
-            hit = np.empty(longest + 1, np.int64)
-            sep = np.empty((longest + 1, 4))
+            hit = np.empty((longest + 1, 2), np.int64)
+            sep = np.empty((longest + 1, 5))
             for i in range(rows[c], rows[c + 1]):
                 if start[i] == start[i + 1]:
                     continue
@@ -208,13 +208,16 @@ def _pair_forces_for(frictional):
                     d0 = min_image(d0, box[0], hbox[0])
                     d1 = min_image(d1, box[1], hbox[1])
                     d2 = min_image(d2, box[2], hbox[2])
-                    rsum = ri + radius[j]
+                    rj = radius[j]
+                    rsum = ri + rj
                     dist2 = d0 * d0 + d1 * d1 + d2 * d2
-                    hit[nhit] = k
+                    hit[nhit, 0] = k
+                    hit[nhit, 1] = j
                     sep[nhit, 0] = d0
                     sep[nhit, 1] = d1
                     sep[nhit, 2] = d2
                     sep[nhit, 3] = dist2
+                    sep[nhit, 4] = rj
                     apart = dist2 >= rsum * rsum
                     nhit += 1 - np.int64(apart)
                     if apart & touch[k]:  # no short circuit: one branch, rarely taken
@@ -243,13 +246,13 @@ def _pair_forces_for(frictional):
                                 fb[j, 2] += fn * nz
                 # pass 2: the contacts
                 for q in range(nhit):
-                    k = hit[q]
-                    j = nbr[k]
+                    k = hit[q, 0]
+                    j = hit[q, 1]
                     d0 = sep[q, 0]
                     d1 = sep[q, 1]
                     d2 = sep[q, 2]
                     dist2 = sep[q, 3]
-                    rj = radius[j]
+                    rj = sep[q, 4]
                     rsum = ri + rj
                     ur0 = vi0 - v[j, 0]
                     ur1 = vi1 - v[j, 1]
