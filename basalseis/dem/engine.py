@@ -91,6 +91,15 @@ def _kick_drift_one(i, c, x, v, w, f, tq, invm, invi, gravity, dt, box, periodic
     w0 = w[i, 0] + hi * tq[i, 0]
     w1 = w[i, 1] + hi * tq[i, 1]
     w2 = w[i, 2] + hi * tq[i, 2]
+    return _drift_one(i, c, x, v, w, v0, v1, v2, w0, w1, w2, dt, box, periodic, hbox,
+                      x_build, half_skin2, bad)
+
+
+@njit(**KERNEL)
+def _drift_one(i, c, x, v, w, v0, v1, v2, w0, w1, w2, dt, box, periodic, hbox, x_build,
+               half_skin2, bad):
+    """Store the kicked velocities of particle ``i`` and drift it (see
+    :func:`_kick_drift_one`, which returns this)."""
     x0 = x[i, 0] + dt * v0
     x1 = x[i, 1] + dt * v1
     x2 = x[i, 2] + dt * v2
@@ -498,18 +507,33 @@ def reduce_kick(x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, grav
                     fy += fext[i, 1]
                     fz += fext[i, 2]
                 mi = invm[i]
-                v[i, 0] += half * (fx * mi + gravity[0])
-                v[i, 1] += half * (fy * mi + gravity[1])
-                v[i, 2] += half * (fz * mi + gravity[2])
+                a0 = half * (fx * mi + gravity[0])
+                a1 = half * (fy * mi + gravity[1])
+                a2 = half * (fz * mi + gravity[2])
                 hi = half * invi[i]
-                w[i, 0] += hi * tx
-                w[i, 1] += hi * ty
-                w[i, 2] += hi * tz
+                b0 = hi * tx
+                b1 = hi * ty
+                b2 = hi * tz
+                v0 = v[i, 0] + a0
+                v1 = v[i, 1] + a1
+                v2 = v[i, 2] + a2
+                w0 = w[i, 0] + b0
+                w1 = w[i, 1] + b1
+                w2 = w[i, 2] + b2
                 if drift:
-                    d2 = _kick_drift_one(i, c, x, v, w, f, tq, invm, invi, gravity, dt, box,
-                                         periodic, hbox, x_build, half_skin2, bad, fext)
+                    # the next step's half kick (same force) and drift, in registers
+                    d2 = _drift_one(i, c, x, v, w, v0 + a0, v1 + a1, v2 + a2, w0 + b0,
+                                    w1 + b1, w2 + b2, dt, box, periodic, hbox, x_build,
+                                    half_skin2, bad)
                     if d2 > worst:
                         worst = d2
+                else:
+                    v[i, 0] = v0
+                    v[i, 1] = v1
+                    v[i, 2] = v2
+                    w[i, 0] = w0
+                    w[i, 1] = w1
+                    w[i, 2] = w2
         if drift:
             maxdisp[c] = worst
 
