@@ -232,8 +232,20 @@ def tangential_force(hist, k, nx, ny, nz, vtx, vty, vtz, utx, uty, utz, fn, kt, 
 
 
 @njit(**KERNEL)
+def damping_coefficient(inv_mass_sum, kn, c_e):
+    """Normal damping coefficient ``eta_n = c_e sqrt(m_eff kn)`` [N s m^-1].
+
+    ``inv_mass_sum`` is ``1/m_i + 1/m_j`` [kg^-1] (``1/m_i`` against a fixed
+    particle or a wall); ``c_e`` the factor of
+    :func:`basalseis.dem.material.damping_factor` (seed Eq. DAMP, pi^2
+    version).
+    """
+    return c_e * math.sqrt((1.0 / inv_mass_sum) * kn)
+
+
+@njit(**KERNEL)
 def contact(nx, ny, nz, delta, vrx, vry, vrz, wsx, wsy, wsz, urx, ury, urz, usx, usy, usz,
-            m_eff, kn, c_e, kt, etat_ratio, mu, dt, hist, k, frictional, fresh):
+            eta_n, kn, kt, etat_ratio, mu, dt, hist, k, frictional, fresh):
     """Full contact force of one pair (normal + tangential) [N].
 
     Parameters
@@ -250,14 +262,13 @@ def contact(nx, ny, nz, delta, vrx, vry, vrz, wsx, wsy, wsz, urx, ury, urz, usx,
     urx, ury, urz, usx, usy, usz : float
         The same two quantities over the step just taken (half-step
         velocities) [m s^-1], which stretch the tangential spring.
-    m_eff : float
-        Effective mass ``1/(1/m_i + 1/m_j)`` [kg]; the free particle's mass
-        against a fixed particle or a wall.
+    eta_n : float
+        Normal damping coefficient [N s m^-1], ``c_e sqrt(m_eff kn)`` (seed
+        Eq. DAMP, pi^2 version; :func:`damping_coefficient`), with the
+        effective mass ``m_eff = 1/(1/m_i + 1/m_j)`` [kg] (the free
+        particle's mass against a fixed particle or a wall).
     kn : float
         Normal stiffness [N m^-1].
-    c_e : float
-        Damping factor of :func:`basalseis.dem.material.damping_factor`;
-        ``eta_n = c_e sqrt(m_eff kn)`` (seed Eq. DAMP, pi^2 version).
     kt : float
         Tangential stiffness [N m^-1].
     etat_ratio : float
@@ -289,7 +300,6 @@ def contact(nx, ny, nz, delta, vrx, vry, vrz, wsx, wsy, wsz, urx, ury, urz, usx,
     """
     vn = vrx * nx + vry * ny + vrz * nz
     un = urx * nx + ury * ny + urz * nz
-    eta_n = c_e * math.sqrt(m_eff * kn)
     if fresh:
         w_spring, w_dashpot = onset_weights(delta, un, dt)
         eta_n *= w_dashpot

@@ -27,7 +27,7 @@ turns into :class:`basalseis.SimulationError` naming step and particle.
 import numpy as np
 
 from .._numba import KERNEL, PARALLEL, SERIAL, njit, prange
-from .contact import contact, end_correction
+from .contact import contact, damping_coefficient, end_correction
 from .fluid import D_TIME, P_NSUB, fluid_forces, fluid_step
 from .neighbours import build, half_box, min_image
 from .plates import (move_rigid, rigid_contact_force, rigid_half_kick, tile_forces,
@@ -191,6 +191,10 @@ def _pair_forces_for(frictional):
                 wi0 = ri * w[i, 0]
                 wi1 = ri * w[i, 1]
                 wi2 = ri * w[i, 2]
+                # damping coefficients against an equal grain and a fixed one (a
+                # monodisperse bed needs no square root per contact)
+                eta_equal = damping_coefficient(mi + mi, kn, c_e)
+                eta_fixed = damping_coefficient(mi, kn, c_e)
                 qi0 = 0.0
                 qi1 = 0.0
                 qi2 = 0.0
@@ -275,7 +279,12 @@ def _pair_forces_for(frictional):
                     nx = d0 * inv
                     ny = d1 * inv
                     nz = d2 * inv
-                    m_eff = 1.0 / (mi + mj)
+                    if mj == mi:
+                        eta_n = eta_equal
+                    elif mj == 0.0:
+                        eta_n = eta_fixed
+                    else:
+                        eta_n = damping_coefficient(mi + mj, kn, c_e)
                     # half-step relative velocities (u: they stretch the spring) and
                     # velocities predicted at t + dt with the last accelerations (v:
                     # they drive the dashpots, second-order restitution, no dt/2 lag)
@@ -301,7 +310,7 @@ def _pair_forces_for(frictional):
                     fx, fy, fz, cx, cy, cz, fn = contact(
                         nx, ny, nz, delta, vr0, vr1, vr2, vs0, vs1, vs2,
                         ur0, ur1, ur2, us0, us1, us2,
-                        m_eff, kn, c_e, kt, etat_ratio, mu, dt, hist, k, frictional, fresh)
+                        eta_n, kn, kt, etat_ratio, mu, dt, hist, k, frictional, fresh)
                     fxi += fx
                     fyi += fy
                     fzi += fz
@@ -483,7 +492,8 @@ def reduce_kick(x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, grav
                         ri * (w[i, 1] + p * tq[i, 1] * invi[i]),
                         ri * (w[i, 2] + p * tq[i, 2] * invi[i]),
                         v[i, 0], v[i, 1], v[i, 2], ri * w[i, 0], ri * w[i, 1], ri * w[i, 2],
-                        1.0 / invm[i], kn, c_e, kt, etat_ratio, mu, hdt, wall_hist, k,
+                        damping_coefficient(invm[i], kn, c_e), kn, kt, etat_ratio, mu, hdt,
+                        wall_hist, k,
                         frictional, True)
                     fx += wfx
                     fy += wfy

@@ -27,7 +27,7 @@ Used by :meth:`basalseis.dem.System.contacts` and :mod:`basalseis.rheology`
 import numpy as np
 
 from .._numba import SERIAL, njit
-from .contact import contact
+from .contact import contact, damping_coefficient
 
 
 @njit(**SERIAL)
@@ -113,7 +113,8 @@ def list_contacts(x, v, w, radius, invm, start, nbr, hist, box, periodic, kn, c_
             fx, fy, fz, cx, cy, cz, fn = contact(
                 nx, ny, nz, rsum - dist, vr0, vr1, vr2, vs0, vs1, vs2,
                 vr0, vr1, vr2, vs0, vs1, vs2,
-                1.0 / (invm[i] + invm[j]), kn, c_e, kt, etat_ratio, mu, 0.0, scratch, 0,
+                damping_coefficient(invm[i] + invm[j], kn, c_e), kn, kt, etat_ratio, mu, 0.0,
+                scratch, 0,
                 frictional, False)
             pair_i[m] = i
             pair_j[m] = j
