@@ -8,7 +8,12 @@ One call of :func:`advance` runs ``nsteps`` steps of velocity Verlet
    build;
 2. rebuild the Verlet list if some particle moved more than ``skin/2``;
 3. contact forces and torques at the new positions, with the half-step
-   velocities (as LAMMPS' ``fix nve/sphere`` + ``gran/hooke/history`` do);
+   velocities (as LAMMPS' ``fix nve/sphere`` + ``gran/hooke/history`` do)
+   stretching the springs and velocities predicted at t + dt from the last
+   accelerations (:func:`accelerations`) driving the dashpots.  Each list
+   row is taken in two passes: separations of all its pairs, with the
+   pairs in contact gathered without a branch, then the contacts (a branch
+   on contact is mispredicted for about half the listed pairs);
 4. ``v += dt/2 a``, ``omega += dt/2 alpha``.
 
 Fixed particles take part in contacts (their force is the force the flow
