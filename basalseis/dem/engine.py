@@ -171,8 +171,7 @@ def _pair_forces_for(frictional):
         for c in prange(rows.shape[0] - 1):
             fb = fbuf[c]
             tb = tbuf[c]
-            # scratch of a row's pairs in contact: list index, neighbour, separation
-            # vector, its square and the neighbour's radius
+            # scratch of the row's pairs in contact: list index and separation
             longest = 0
             for i in range(rows[c], rows[c + 1]):
                 longest = max(longest, start[i + 1] - start[i])
@@ -254,7 +253,7 @@ def _pair_forces_for(frictional):
                             nz = d2 * inv
                             un = ((vi0 - v[j, 0]) * nx + (vi1 - v[j, 1]) * ny
                                   + (vi2 - v[j, 2]) * nz)
-                            eta_n = damping_coefficient(mi + invm[j], kn, c_e)
+                            eta_n = c_e * np.sqrt(kn / (mi + invm[j]))
                             fn = end_correction(dist - rsum, un, kn, eta_n, dt)
                             if fn != 0.0:
                                 fxi -= fn * nx
