@@ -317,16 +317,32 @@ def test_bed_at_rest_carries_its_buoyant_weight():
 def test_submerged_cell_at_rest_records_pressure_and_buoyant_weight():
     """Through the scene and simulate: a submerged cell with the plate at rest
     records P A + buoyant weight within 1 %, and its attributes carry the
-    fluid and the seed's dimensionless numbers."""
+    fluid and the seed's dimensionless numbers.
+
+    The bed is still consolidating when the stationarity test passes (its
+    blocks are 200 t_col = 12 ms at rest): the top plate sinks by about
+    0.01 d per 20 ms at first, and while it does, the fluid flowing up
+    through the bed carries part of the grains' weight (excess pore
+    pressure). So the plate reads 2-4 % low in the first 20 ms (measured
+    0.982 and 0.961 of P A + W_b on two builds whose round-off differs) and
+    within 0.3 % of it after 0.1 s. The deficit goes with the sinking rate
+    (1.8 % at 0.46 d/s), so the record is 0.2 s, the test first checks that
+    the plate sank less than 0.02 d over the second half (a deficit below
+    about 0.8 %; measured 0.0050 and 0.0080 d), and compares that half's
+    mean force over every time step (``force_mean``) within 1 % (measured
+    0.9987 and 0.9971)."""
     mat = basalseis.Material(0.005, RHO_P, kn=1e5)
     cell = shear_cell(size=(8, 8), height=10, wall_velocity=0.0, pressure=20.0,
                       material=mat, dt_factor=10, seed=2, fluid=WATER)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        ds = basalseis.simulate(cell, duration=0.05, sample_rate=10e3)
+        ds = basalseis.simulate(cell, duration=0.2, sample_rate=10e3)
+    late = ds.isel(time=slice(ds.sizes["time"] // 2, None))
+    height = late["top_plate_height"].values
+    assert abs(height[-1] - height[0]) < 0.02 * cell.diameter, "the bed is still consolidating"
     volume = ds.attrs["n_grains"] * math.pi * cell.diameter**3 / 6
     expected = cell.pressure * cell.plate_area + buoyant_weight(volume, RHO_P, WATER)
-    assert float(ds["force_y"].mean()) == pytest.approx(expected, rel=0.01)
+    assert float(late["force_mean"].sel(component="y").mean()) == pytest.approx(expected, rel=0.01)
     assert ds.attrs["fluid_viscosity"] == WATER.viscosity
     assert ds.attrs["fluid_density"] == WATER.density
     assert ds.attrs["fluid_substeps"] >= 1
