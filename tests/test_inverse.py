@@ -423,8 +423,13 @@ def test_shipped_table_round_trip_on_new_dem_runs(velocity):
     (I ~ 0.3, collisional). From the plate, I within a factor of 2 and the right regime;
     from a 5 Hz geophone 100 m away (250 Hz, 10-100 Hz, 4 m^2 footprint, the basal load
     P + bed weight as normal stress), the same or a flag that it cannot decide. The factor 2
-    is the issue's. Measured: plate 1.30x and 1.03x, trace 1.47x and 1.75x (seeds 3 and 4
-    of the same cells: trace 1.09-1.62x), all in their regime."""
+    is the issue's. Measured (2026-12-16): coarse-grained I = 0.038 and 0.30; plate 1.14x and
+    1.06x, trace 1.44x and 1.10x, all in their regime. The trace at V = 7 m/s is the
+    fragile one: over eight consecutive 0.2 s segments of a 1.6 s record of this cell the
+    trace gave 0.38x to 1.07x (one of seven decided estimates beyond 2x), and 0.6 s records
+    of seeds 2-4 gave 0.52x to 0.85x. The table's fastest rows are single unsteady runs
+    (README, "From synthetic seismograms"), so a change of round-off can move this draw
+    across the bound."""
     try:
         tab = regime_table.load_table()
     except FileNotFoundError:
