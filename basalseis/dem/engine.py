@@ -413,7 +413,16 @@ def reduce_kick(x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, grav
     over the particles per step instead of two; same arithmetic as calling
     :func:`kick_drift` afterwards), and ``maxdisp`` is filled as there.
     ``fext`` (N, 3) is the fluid force [N] added in the kicks (empty: dry).
-    ``acc`` receives the accelerations of :func:`accelerations`.
+    ``acc`` receives the accelerations of :func:`accelerations` (free
+    particles; the rows of fixed ones stay the zeros :func:`accelerations`
+    gave them).  With ``drift`` the forces and torques of free particles are
+    not stored in ``f`` and ``tq``: only the fused kicks and ``acc`` use
+    them, and a step that is not fused (a sample instant, the last step of
+    :func:`advance`) stores them, so ``f`` and ``tq`` are current whenever
+    anything outside this loop reads them.  Fixed particles' forces are
+    always stored (the force plate and the rigid top plate sum them).
+    Wall contacts predict velocities from ``acc`` (the last step's).  This
+    saved 3 % of a step on the 1k bed and 4-6 % on the 10k bed (one thread).
     """
     nchunk = fbuf.shape[0]
     wet = fext.shape[0] > 0
@@ -490,12 +499,12 @@ def reduce_kick(x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, grav
                     p = 0.5 * hdt
                     wfx, wfy, wfz, cx, cy, cz, fn = contact(
                         nx, ny, nz, delta,
-                        v[i, 0] + p * (f[i, 0] * invm[i] + gravity[0]),
-                        v[i, 1] + p * (f[i, 1] * invm[i] + gravity[1]),
-                        v[i, 2] + p * (f[i, 2] * invm[i] + gravity[2]),
-                        ri * (w[i, 0] + p * tq[i, 0] * invi[i]),
-                        ri * (w[i, 1] + p * tq[i, 1] * invi[i]),
-                        ri * (w[i, 2] + p * tq[i, 2] * invi[i]),
+                        v[i, 0] + p * acc[i, 0],
+                        v[i, 1] + p * acc[i, 1],
+                        v[i, 2] + p * acc[i, 2],
+                        ri * w[i, 0] + p * acc[i, 3],
+                        ri * w[i, 1] + p * acc[i, 4],
+                        ri * w[i, 2] + p * acc[i, 5],
                         v[i, 0], v[i, 1], v[i, 2], ri * w[i, 0], ri * w[i, 1], ri * w[i, 2],
                         damping_coefficient(invm[i], kn, c_e), kn, kt, etat_ratio, mu, hdt,
                         wall_hist, k,
@@ -509,13 +518,15 @@ def reduce_kick(x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, grav
                     wall_fbuf[c, q, 0] -= wfx
                     wall_fbuf[c, q, 1] -= wfy
                     wall_fbuf[c, q, 2] -= wfz
-            f[i, 0] = fx
-            f[i, 1] = fy
-            f[i, 2] = fz
-            tq[i, 0] = tx
-            tq[i, 1] = ty
-            tq[i, 2] = tz
-            _acceleration_one(i, fx, fy, fz, tx, ty, tz, invm, invi, radius, gravity, acc)
+            if fixed[i] or not drift:
+                f[i, 0] = fx
+                f[i, 1] = fy
+                f[i, 2] = fz
+                tq[i, 0] = tx
+                tq[i, 1] = ty
+                tq[i, 2] = tz
+            if not fixed[i]:
+                _acceleration_one(i, fx, fy, fz, tx, ty, tz, invm, invi, radius, gravity, acc)
             if kick and not fixed[i]:
                 if wet:
                     fx += fext[i, 0]
