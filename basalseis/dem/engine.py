@@ -607,7 +607,10 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
     Arrays are updated in place; the (possibly rebuilt) neighbour list is
     returned.  ``status`` (int64, 4) receives ``[code, step, particle,
     rebuilds]``: code 0 when all steps ran, else a :data:`STATUS` code with
-    the absolute step index and the particle.
+    the absolute step index and the particle.  After such a stop ``f`` and
+    ``tq`` of free particles may hold an earlier step's values (fused steps
+    keep them in registers, see :func:`reduce_kick`); the state of a stopped
+    run is for the error report, not for continuing.
 
     ``plates = (plate_idx, plate_tile, on_plate, tile_now, tile_acc,
     rigid_idx, rigid)`` describes the force plate and the rigid top plate
