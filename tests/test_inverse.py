@@ -427,9 +427,9 @@ def test_shipped_table_round_trip_on_new_dem_runs(velocity):
     1.06x, trace 1.44x and 1.10x, all in their regime. The trace at V = 7 m/s is the
     fragile one: over eight consecutive 0.2 s segments of a 1.6 s record of this cell the
     trace gave 0.38x to 1.07x (one of seven decided estimates beyond 2x), and 0.6 s records
-    of seeds 2-4 gave 0.52x to 0.85x. The table's fastest rows are single unsteady runs
-    (README, "From synthetic seismograms"), so a change of round-off can move this draw
-    across the bound."""
+    of seeds 2-4 gave 0.52x to 0.85x; compiled for a CPU without AVX-512
+    (NUMBA_CPU_NAME=haswell) this draw reads 1.93x. So a change of round-off can move it
+    across the bound (README, "From synthetic seismograms")."""
     try:
         tab = regime_table.load_table()
     except FileNotFoundError:
