@@ -305,3 +305,34 @@ def test_deterministic_for_fixed_threads_and_close_across(tmp_path):
     assert not np.array_equal(a, c)  # the threads really split the work
     n = len(a) // 3
     np.testing.assert_allclose(a[:n], c[:n], rtol=0, atol=1e-9)
+
+
+def _walled_frictional_gas():
+    """176 frictional grains thrown at a flat floor (y = 0) plus one frozen grain."""
+    mat = Material(D, 1050.0, kn=3e4, restitution=0.6, friction=0.53)
+    L = 6 * D
+    sim = System(box=(L, 2 * L, L), periodic=(True, False, True), gravity=(0, -9.81, 0), material=mat)
+    sim.add_wall("y", 0.0, +1)
+    x = loose_lattice([0, 0.52 * D, 0], [L, 1.6 * L, L], D, spacing=1.15, jitter=0.1, seed=1)
+    rng = np.random.default_rng(1)
+    sim.add_particles(x, R, velocity=rng.normal(0, 0.5, x.shape) - [0, 0.3, 0],
+                      omega=rng.normal(0, 50.0, x.shape))
+    sim.add_particles([[0.5 * L, 1.9 * L, 0.5 * L]], R, fixed=[True])
+    return sim
+
+
+def test_one_call_equals_single_steps():
+    """2 000 steps in one call (fused kick-drift steps, whose forces stay in registers,
+    engine.reduce_kick) against 2 000 calls of one step (none fused, every force stored):
+    the same state to round-off. Measured: 1e-13 of the largest velocity, 3e-14 N of 1 N
+    in the forces; reading the unstored forces in the floor contacts instead (the bug this
+    guards against) gave 2e-3 and 4e-3. Grains touch the floor in about a fifth of the
+    steps, so its contacts' velocity prediction is exercised."""
+    once, steps = _walled_frictional_gas(), _walled_frictional_gas()
+    once.run(steps=2000)
+    for _ in range(2000):
+        steps.run(steps=1)
+    for name in ("positions", "velocities", "omegas", "forces", "torques"):
+        a, b = getattr(once, name), getattr(steps, name)
+        assert np.abs(a - b).max() <= 1e-10 * np.abs(a).max(), name
+    assert np.abs(once.forces).max() > 0.1  # contacts were live at the end
