@@ -10,7 +10,10 @@ for each top plate:
 * free (the default, ``plate_absorber=0``);
 * an absorber of mu = 0.2 of the plate's mass alone;
 * absorbers of mu = 0.2 and 0.6 of the mode's mass (``simulation.modal_mass``,
-  the plate plus a third of the bed), as ``plate_absorber=mu`` builds.
+  the plate plus a third of the bed), as ``plate_absorber=mu`` builds;
+* or, with ``--damper``, dampers ``c (v_y - v_slow)`` (``System.set_top_plate_damper``)
+  of damping ratio zeta = c / (2 omega_res M_mode) = 0.3 and 0.6, whose slow
+  velocity is low-passed over tau = 0.3, 1 or 5 periods of the resonance.
 
 For each it prints the resonance peak of the force PSD over its median
 (100 Hz - 20 kHz), the force power in 0.5-1.5 f_res and in 10 Hz - 0.2 f_res
@@ -21,12 +24,14 @@ the highest force-PSD bin between 200 Hz and 2 kHz over the median there (the
 same ratio for the cell's free plate: 48).  Run:
 
     NUMBA_NUM_THREADS=1 python benchmarks/plate_absorber.py [--velocity 0.138] [--record 0.2]
+    NUMBA_NUM_THREADS=1 python benchmarks/plate_absorber.py --damper [--velocity 0.138]
     NUMBA_NUM_THREADS=1 python benchmarks/plate_absorber.py --chute
 
 About 8 minutes on one core each (the cell's preparation 4.5 min).  No assertions: this is a
 measurement; the README's table ("Scenes and the force plate") came from it.
 """
 import argparse
+import math
 import time
 import warnings
 
@@ -74,6 +79,8 @@ def main():
     parser.add_argument("--velocity", type=float, default=0.138, help="top-plate velocity [m/s]")
     parser.add_argument("--record", type=float, default=0.2, help="record per plate [s]")
     parser.add_argument("--chute", action="store_true", help="record the chute instead")
+    parser.add_argument("--damper", action="store_true",
+                        help="compare dampers c (v - v_slow) instead of absorbers")
     args = parser.parse_args()
     warnings.simplefilter("ignore", scenes.SmallDomainWarning)
     if args.chute:
@@ -90,12 +97,20 @@ def main():
     f_res, prominence, _ = plate_resonance(cell, sim, info["plate_mass"])
     print(f"plate resonance {f_res:.0f} Hz, velocity-PSD peak / median {prominence:.0f}")
     plate, mode = info["plate_mass"], modal_mass(cell, info)
-    cases = [("free", None), ("mu 0.2 of the plate", (plate, 0.2)),
-             ("mu 0.2 of the mode", (mode, 0.2)), ("mu 0.6 of the mode", (mode, 0.6))]
-    for name, absorber in cases:
+    if args.damper:
+        # (name, damping ratio zeta on the mode's mass, low-pass time in mode periods)
+        cases = [("free", None)] + [(f"damper zeta {z}, tau {n} periods", (z, n))
+                                    for z, n in ((0.3, 1.0), (0.6, 1.0), (0.3, 0.3), (0.3, 5.0))]
+    else:
+        cases = [("free", None), ("mu 0.2 of the plate", (plate, 0.2)),
+                 ("mu 0.2 of the mode", (mode, 0.2)), ("mu 0.6 of the mode", (mode, 0.6))]
+    omega = 2 * math.pi * f_res
+    for name, extra in cases:
         sim.set_state(state)
-        if absorber is not None:
-            sim.set_top_plate_absorber(*scenes.tune_absorber(absorber[0], f_res, absorber[1]))
+        if extra is not None and args.damper:
+            sim.set_top_plate_damper(2 * extra[0] * omega * mode, extra[1] / f_res)
+        elif extra is not None:
+            sim.set_top_plate_absorber(*scenes.tune_absorber(extra[0], f_res, extra[1]))
         t0 = time.time()
         rec = sim.record(int(round(args.record * RATE)), n_per)
         force = -rec["inst"].sum(axis=1)[:, 1]

@@ -220,3 +220,41 @@ def test_absorber_needs_a_top_plate_and_sane_numbers():
     sim.set_top_plate_absorber(0.0, 5.0, 0.1)  # mass 0 removes it entirely
     assert sim.top_plate_absorber == {"mass": 0.0, "stiffness": 0.0, "damping": 0.0,
                                       "stretch": 0.0, "velocity": 0.0}
+
+
+def test_damper_setter_keeps_the_motion_and_matches_set_top_plate():
+    """A plate ringing on a grain: the damper given later by set_top_plate_damper
+    acts exactly like the same damper given to set_top_plate from the start
+    (both start v_slow at the plate's velocity, here 0), and bad values name
+    the parameter."""
+    from basalseis import Material
+    from basalseis.dem import System
+
+    def cell():
+        sim = System(box=(0.02, 0.05, 0.02), periodic=(True, False, True), gravity=(0.0, 0.0, 0.0),
+                     material=Material(D, 1050.0))
+        sim.add_particles(np.array([[0.01, R, 0.01]]), R, fixed=[True])            # floor grain
+        sim.add_particles(np.array([[0.01, 3 * R - 1e-6, 0.01]]), R)                # grain on it
+        sim.add_particles(np.array([[0.01, 5 * R - 2e-6, 0.01]]), R, fixed=[True])  # plate grain
+        return sim
+
+    mass, c, tau = 1e-3, 2.0, 1e-4
+    with pytest.raises(ValueError, match="no top plate"):
+        cell().set_top_plate_damper(c, tau)
+    a = cell()
+    a.set_top_plate([2], velocity_x=0.0, pressure=1e3, mass=mass)
+    with pytest.raises(ValueError, match="damping_time must be finite and >= 0"):
+        a.set_top_plate_damper(c, -1.0)
+    with pytest.raises(TypeError, match="damping must be a number"):
+        a.set_top_plate_damper("2", tau)
+    a.set_top_plate_damper(c, tau)
+    b = cell()
+    b.set_top_plate([2], velocity_x=0.0, pressure=1e3, mass=mass, damping=c, damping_time=tau)
+    for sim in (a, b):
+        sim.run(steps=3000)
+    np.testing.assert_array_equal(a.positions, b.positions)
+    assert a.top_plate["height"] == b.top_plate["height"] != 0.0
+    # changing it mid-run leaves the plate's velocity as it was
+    v = a.top_plate["velocity"][1]
+    a.set_top_plate_damper(0.0, 0.0)
+    assert a.top_plate["velocity"][1] == v

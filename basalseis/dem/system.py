@@ -552,6 +552,34 @@ class System:
         if mass == 0:
             r[15:19] = 0.0
 
+    def set_top_plate_damper(self, damping, damping_time):
+        """Change the top plate's damper, ``- damping * (v_y - v_slow)`` (see :meth:`set_top_plate`).
+
+        Unlike :meth:`set_top_plate`, this keeps the plate's motion and
+        everything else: use it to compare dampers from one prepared state.
+        ``v_slow`` restarts at the plate's current velocity, so the damper
+        carries no force at the first step.
+
+        Parameters
+        ----------
+        damping : float
+            Damper c [N s m^-1], >= 0 (0 removes it).
+        damping_time : float
+            Low-pass time tau of ``v_slow`` [s], >= 0; 0 damps ``v_y`` itself.
+        """
+        if self._rigid_idx.size == 0:
+            raise ValueError("set_top_plate_damper: the system has no top plate; call "
+                             "set_top_plate first")
+        for name, value in (("damping", damping), ("damping_time", damping_time)):
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise TypeError(f"{name} must be a number, got {type(value).__name__}")
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
+        r = self._rigid
+        r[5] = float(damping)
+        r[12] = r[1] if damping_time > 0 else 0.0
+        r[13] = 1.0 / damping_time if damping_time > 0 else 0.0
+
     @property
     def top_plate_absorber(self):
         """The top plate's absorber: dict of ``mass`` [kg], ``stiffness`` [N/m],
