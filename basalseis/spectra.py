@@ -327,9 +327,13 @@ def psd(force, sample_rate=None, *, method="periodogram", window=None,
         coarser resolution; Parseval in expectation). ``"rms"``: root mean
         square of the same segment periodograms, the "RMS PSD" of the seed's
         figures. For Gaussian noise each segment periodogram is chi-squared
-        with two degrees of freedom, so the RMS exceeds the mean (Welch) by a
-        factor sqrt(2); use it to compare with the seed's figures, not for
-        absolute levels.
+        with two degrees of freedom, so the RMS of independent segments
+        exceeds the mean (Welch) by sqrt(2) (sqrt(3) at 0 Hz and Nyquist,
+        one degree of freedom). Overlapping Hann segments are correlated:
+        with the defaults the ratio measured 1.36 in interior bins and about
+        1.6 at 0 Hz and Nyquist. Use it to compare with the seed's figures,
+        not for absolute levels (a Lambda from it is about 1.36 times too
+        large).
     window : str, tuple or array_like, optional
         Data window (dimensionless), a :func:`scipy.signal.get_window` name or
         samples. Default ``"boxcar"`` for the periodogram, ``"hann"`` for the
@@ -353,7 +357,10 @@ def psd(force, sample_rate=None, *, method="periodogram", window=None,
     frequency : numpy.ndarray, shape (m,)
         Frequencies from 0 to at most the Nyquist frequency (Hz), uniform step df.
     power : numpy.ndarray, shape (m,)
-        One-sided PSD (N^2/Hz), with ``sum(power) * df == var(force)``.
+        One-sided PSD (N^2/Hz). ``sum(power) * df == var(force)`` exactly
+        for the boxcar periodogram (the default); for other windows and for
+        ``"welch"`` in expectation only (one Hann periodogram of white noise
+        gave 0.987 of the variance, one Welch estimate 0.999).
 
     Raises
     ------
@@ -747,9 +754,11 @@ def corner_frequency_from_psd(frequency, power, *, fraction=0.5, bins_per_decade
        Starting at the peak keeps a spectrum that still rises in its lowest
        bins from being read as "below the plateau already".
 
-    For a Lorentzian :math:`P = P_0 / (1 + (f/f_c)^2)` whose corner lies well
-    above the plateau band (f_c >~ 30 f1), this returns f_c to within the
-    binning and interpolation error (below 1 % at 10 bins per decade).
+    For a Lorentzian :math:`P = P_0 / (1 + (f/f_c)^2)` the plateau, averaged
+    over [f1, 10 f1], already includes some of the fall, so f_c comes out
+    high: measured on exact Lorentzians at 10 bins per decade, by 4.4 % at
+    f_c = 30 f1, 0.7 % at 100 f1 and -0.2 % (binning) at 300 f1.  Keep f_c
+    above about 100 f1 for a 1 % estimate.
 
     Parameters
     ----------
@@ -858,7 +867,8 @@ def corner_frequency(force, sample_rate=None, *, method="welch", segment_duratio
         segments), not the 1/8 of :func:`psd`: the plateau then has a
         relative precision of about 1/sqrt(10 * 63), 4 %, at the price of a
         lowest frequency f1 = 32 / record duration. f_c must lie well above
-        10 f1 (a factor 3 gives about 3 % bias for a Lorentzian).
+        10 f1: at f_c = 31 f1 a Lorentzian reads 4 % high without noise and
+        6 +- 1 % high over 30 noisy (AR(1)) records.
     component : str
         Dataset variable; default ``"force_y"``.
     fraction : float
