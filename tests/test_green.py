@@ -108,6 +108,31 @@ def test_rayleigh_causality():
     assert (bad[t > n / fs / 2] ** 2).sum() / (bad ** 2).sum() > 0.99
 
 
+def test_rayleigh_last_arrival_bounds_the_energy():
+    """The impulse response at 1 km has almost all its energy before last_arrival
+    (by construction 1e-6 of it lies above the edge frequency; measured after
+    last_arrival: 2-3e-7, so 1e-5 leaves room for the pulse width; after twice
+    the first arrival lies 99.6 % of it); with dispersion it is the slow, high-frequency
+    end, r / v_u(f_edge), capped by max_frequency; without dispersion r / v0
+    plus the pulse half-width; and a Lamb half-space's is 4 r / c_R."""
+    g = RayleighGreen(1000.0)
+    fs, n = 200.0, 2 ** 16
+    t = np.arange(n) / fs
+    last = g.last_arrival(100.0)
+    h = _impulse(g, fs, n, "Z")
+    for row in (0, 1):
+        e = h[row] ** 2
+        assert e[(t > last) & (t < n / fs / 2)].sum() / e.sum() < 1e-5
+    assert g.first_arrival() < last < 1000.0 / g.group_velocity(100.0)[0]
+    assert g.last_arrival(5.0) == pytest.approx(1000.0 / g.group_velocity(5.0)[0] * (1 + 0.5 / 20.0))
+    flat = RayleighGreen(1000.0, xi=0.0, q0=50.0)
+    assert flat.last_arrival(100.0) == pytest.approx(1000.0 / 1295.0 * (1 + 0.01), rel=1e-14)
+    lamb = LambGreen(1000.0, vp=2000.0, vs=1155.0, density=2650.0)
+    assert lamb.last_arrival(100.0) == pytest.approx(4000.0 / lamb.rayleigh_velocity, rel=1e-15)
+    with pytest.raises(ValueError, match="max_frequency"):
+        g.last_arrival(-1.0)
+
+
 def test_rayleigh_first_arrival_energy_fraction():
     g = RayleighGreen(1000.0)
     p, q = 1 + 5 * 0.374, 1 + 0.374

@@ -487,3 +487,29 @@ def test_detectability_with_rayleigh_green_matches_the_inline_tsai():
     inline = detectability(f, s, TsaiGreen(100.0))
     assert np.allclose(ours["signal_db"].values, inline["signal_db"].values, atol=1e-9)
     assert ours.attrs["detectable_nhnm"] == inline.attrs["detectable_nhnm"] == 1
+
+
+@pytest.mark.skipif(not HAS_GREEN, reason="basalseis.seismic.green not available")
+def test_transient_mode_pads_for_the_last_arrival():
+    """At 1 km a dispersive Rayleigh wave's high frequencies arrive seconds after the
+    force (v_u(100 Hz) = 168 m/s: 5.9 s; attenuated, so last_arrival, by energy, is 3.3 s). A 0.5 s record padded by its own length
+    would wrap them onto the trace's start (relative error ~1 measured before the
+    default followed green.last_arrival); with the default coda the trace equals one
+    padded by 60 s over its length, to the energy left after last_arrival (the
+    residual measured: 2.2e-4 of the peak, so 1e-3 is safe; a 0.5 s coda errs by 1.06), and a short coda warns."""
+    from basalseis.seismic.green import RayleighGreen
+
+    fs, n = 10000.0, 5000
+    t = np.arange(n) / fs
+    force = np.exp(-0.5 * ((t - 0.05) / 0.002) ** 2)
+    green = RayleighGreen(1000.0)
+    latest = green.last_arrival(125.0)
+    assert 3.0 < latest < 1000.0 / green.group_velocity(125.0)[0]
+    trace = synthesize(force, fs, green, sampling_rate=250.0, periodic=False)[0]
+    assert trace.stats.npts >= latest * 250.0
+    long = synthesize(force, fs, green, sampling_rate=250.0, periodic=False, coda=60.0)[0]
+    err = np.abs(trace.data - long.data[:trace.stats.npts]).max() / np.abs(long.data).max()
+    assert err < 1e-3
+    with pytest.warns(UserWarning, match="shorter than the response's last arrival"):
+        short = synthesize(force, fs, green, sampling_rate=250.0, periodic=False, coda=0.5)[0]
+    assert np.abs(short.data - long.data[:short.stats.npts]).max() > 0.1 * np.abs(long.data).max()

@@ -272,6 +272,20 @@ class Green(abc.ABC):
     def first_arrival(self):
         """Earliest arrival time of energy at the station, s after the force."""
 
+    def last_arrival(self, max_frequency):
+        """Time by which the response to an impulse has arrived, s after the force.
+
+        An upper estimate, used to size the zero padding of a transient
+        synthesis (:func:`basalseis.seismic.synthesize` with
+        ``periodic=False``): energy after it is at most
+        :data:`ARRIVAL_ENERGY_FRACTION` of the total, for frequencies up to
+        ``max_frequency`` (Hz, > 0). This default, for a response without
+        dispersion or coda, is :meth:`first_arrival`; the dispersive and
+        recorded responses of this module override it.
+        """
+        _number(max_frequency, "max_frequency", "Hz", minimum=0.0)
+        return float(self.first_arrival())
+
     def impulse_response(self, sampling_rate, n_samples, motion="Z"):
         """Displacement per unit impulse, sampled, from the transfer function.
 
@@ -532,6 +546,39 @@ class RayleighGreen(Green):
         fraction = ARRIVAL_ENERGY_FRACTION if self.xi > 0 else 1.0 - ARRIVAL_ENERGY_FRACTION
         f_edge = (scipy.special.gammaincinv((p + 1.0) / q, fraction) / c) ** (1.0 / q)
         return float(r / self.group_velocity(f_edge)[0])
+
+    def last_arrival(self, max_frequency):
+        """Group arrival of the slowest frequency that carries energy, s (see :meth:`Green.last_arrival`).
+
+        With dispersion (xi > 0) high frequencies arrive last: this is the
+        group arrival of the frequency above which the impulse response
+        carries the fraction :data:`ARRIVAL_ENERGY_FRACTION` of its energy
+        (the same incomplete-gamma law as :meth:`first_arrival`), or of
+        ``max_frequency`` (Hz) if that is lower, plus the attenuation pulse
+        half-width r / (2 v_u Q) there. For xi < 0 the low frequencies come
+        last; the lowest considered is max_frequency / 1e4. Without
+        dispersion: r / v0 plus that half-width.
+        """
+        f_max = _number(max_frequency, "max_frequency", "Hz", minimum=0.0)
+        r = self.distance
+        p = 1.0 + 5.0 * self.xi
+        q = 1.0 + self.xi - self.eta
+        c = 2.0 * np.pi * r * (1.0 + self.xi) / (self.v0 * self.q0 * self.f0 ** (self.xi - self.eta))
+        if self.xi > 0:
+            f = f_max
+            if q > 0 and c > 0:
+                f_edge = (scipy.special.gammaincinv((p + 1.0) / q, 1.0 - ARRIVAL_ENERGY_FRACTION) / c) ** (1.0 / q)
+                f = min(f, f_edge)
+        elif self.xi < 0:
+            f = f_max * 1e-4
+            if q > 0 and c > 0:
+                f_edge = (scipy.special.gammaincinv((p + 1.0) / q, ARRIVAL_ENERGY_FRACTION) / c) ** (1.0 / q)
+                f = max(f, min(f_edge, f_max))
+        else:
+            f = f_max
+        v_u = float(self.group_velocity(f)[0])
+        quality = self.q0 * (f / self.f0) ** self.eta
+        return float(r / v_u * (1.0 + 0.5 / quality))
 
     def __repr__(self):
         return (f"RayleighGreen(distance={self.distance!r}, v0={self.v0!r}, xi={self.xi!r}, q0={self.q0!r}, "
@@ -1001,6 +1048,20 @@ class LambGreen(Green):
         """Arrival time of the P wave, r / vp, s: the response is exactly zero before it."""
         return self.distance / self.vp
 
+    def last_arrival(self, max_frequency):
+        """Four times the Rayleigh arrival, 4 r / c_R, s (see :meth:`Green.last_arrival`).
+
+        After the Rayleigh pulse the step response relaxes to its static
+        value: at once for a vertical force seen on Z and a radial one on R
+        (Pekeris' exact result), and slowly, about as (t c_R / r)^-2, for the
+        cross terms (radial force on Z, vertical force on R). Of their static
+        offset, 16-27 % remains at 2 r / c_R, 3-6 % at 4 r / c_R and 1-2 %
+        at 6 r / c_R (measured with :meth:`step_response` for Poisson ratios
+        0.25 and 0.40), whatever ``max_frequency``.
+        """
+        _number(max_frequency, "max_frequency", "Hz", minimum=0.0)
+        return 4.0 * self.distance / self.rayleigh_velocity
+
     def step_response(self, time, motion="Z"):
         """Exact displacement per unit step of force, m/N, shape (3, n_time).
 
@@ -1233,6 +1294,11 @@ class EmpiricalGreen(Green):
             times.append(start + min(k, data.size - 1) / self.sampling_rate)
         return float(min(times))
 
+    def last_arrival(self, max_frequency):
+        """End of the longest recorded response, s after the impulse (see :meth:`Green.last_arrival`)."""
+        _number(max_frequency, "max_frequency", "Hz", minimum=0.0)
+        return float(max(start + data.size / self.sampling_rate for data, start in self._data.values()))
+
     def __repr__(self):
         return (f"EmpiricalGreen(motions={self.motions!r}, component={self.component!r}, impulse={self.impulse!r}, "
                 f"sampling_rate={self.sampling_rate!r}, distance={self.distance!r}, azimuth={self.azimuth!r})")
@@ -1317,6 +1383,10 @@ class Footprint(Green):
     def first_arrival(self):
         """Earliest first arrival among the sub-areas, s."""
         return float(min(g.first_arrival() for g in self.greens))
+
+    def last_arrival(self, max_frequency):
+        """Latest last arrival among the sub-areas, s (see :meth:`Green.last_arrival`)."""
+        return float(max(g.last_arrival(max_frequency) for g in self.greens))
 
     def __repr__(self):
         return f"Footprint({len(self.greens)} sub-areas, distance={self.distance!r}, azimuth={self.azimuth!r})"

@@ -48,8 +48,11 @@ By default (``periodic=True``) the record is taken as one period of a steady
 flow: the convolution is circular, so the trace is stationary, has the
 record's duration, and its PSD follows the forward model exactly. With
 ``periodic=False`` the flow starts at t = 0 and stops at the end of the
-record; the record is zero-padded by ``coda`` seconds (default its own
-length), so arrivals and codas up to that long are not wrapped around.
+record; the record is zero-padded by ``coda`` seconds, so arrivals and
+codas up to that long are not wrapped around. The default is the longer of
+the record's own length and the Green's function's
+:meth:`~basalseis.seismic.green.Green.last_arrival` in the output band (at
+1 km a dispersive Rayleigh wave's 100 Hz arrives 6 s after the force).
 
 References
 ----------
@@ -189,6 +192,16 @@ def _check_green(green):
     distance = getattr(green, "distance", None)
     if distance is not None and not (np.isfinite(distance) and distance >= 0):
         raise ValueError(f"green.distance must be a finite distance >= 0 m; got {distance!r}")
+
+
+def _last_arrival(green, max_frequency):
+    """``green.last_arrival(max_frequency)`` [s]; for a duck-typed Green's function without
+    it, its ``first_arrival()``, or 0 without either (then only the record's length pads)."""
+    for name, args in (("last_arrival", (max_frequency,)), ("first_arrival", ())):
+        method = getattr(green, name, None)
+        if callable(method):
+            return float(method(*args))
+    return 0.0
 
 
 def _transfer(green, frequency, motion):
@@ -416,7 +429,10 @@ def synthesize(force, sample_rate, green, response=None, output="VEL", network="
         flow starts at 0 and stops at the end; the trace is ``coda`` longer.
     coda : float, optional
         With ``periodic=False``, zero padding after the record (s), >= 0;
-        default the record's duration.
+        default the longer of the record's duration and
+        ``green.last_arrival(sampling_rate / 2)``, the time by which the
+        response has arrived (a shorter ``coda`` warns: the late arrivals
+        wrap onto the trace's start).
 
     Returns
     -------
@@ -476,13 +492,19 @@ def synthesize(force, sample_rate, green, response=None, output="VEL", network="
         n_in = (n // p) * p
         x = x[:, :n_in]
     else:
+        latest = _last_arrival(green, 0.5 * sr)
         if coda is None:
-            pad = n
+            pad = max(n, int(np.ceil(latest * fs)))
         else:
             if isinstance(coda, (bool, np.bool_)) or not isinstance(coda, numbers.Real) or not (
                     np.isfinite(coda) and coda >= 0):
                 raise ValueError(f"coda must be a finite duration >= 0 s; got {coda!r}")
             pad = int(round(float(coda) * fs))
+            if pad < latest * fs:
+                warnings.warn(f"coda ({float(coda):g} s) is shorter than the response's last arrival "
+                              f"({latest:.3g} s, green.last_arrival): arrivals after the trace's end wrap "
+                              f"onto its start; pass coda >= {latest:.3g} or leave it at its default",
+                              stacklevel=2)
         n_in = -(-(n + pad) // p) * p
     n_out = n_in // p * q
     if n_out < 8:
