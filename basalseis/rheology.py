@@ -70,7 +70,12 @@ formed from the averages: ``mu = |sigma_xy| / P_s`` (seed Eq. FRICT),
 ``I = gamma_dot d / sqrt(P_s / rho_s)`` (Eq. I; d the material's diameter,
 or the mean one given to :func:`rheology`), ``Theta = rho_s T / P_s``,
 ``T_x / T_y``, ``|sigma_k^D| / |sigma^D|`` (Frobenius norms of the
-deviators, Fig. SIGMA_SIGMA) and the mean coordination number Z.  ``P_s`` is
+deviators, Fig. SIGMA_SIGMA; sigma_k there is taken about each grain's own
+CG velocity V(y_i), diagonal ``rho T_a``, so the kernel-width term
+``rho gamma_dot^2 s^2`` of Weinhart's sigma_k,xx, which grows as I^2 and
+with s, is not in it: before 2026-12-16 it was, and the ratio of an 8 d
+cell at I = 0.038 read 1.92e-4 at s = d/4 and 4.14e-4 at d/2, against
+1.79e-4 and 1.75e-4 without it) and the mean coordination number Z.  ``P_s`` is
 ``sigma_yy``, the normal stress on planes of constant y, as in da Cruz et
 al. (2005) and GDR MiDi (2004): in a shear cell it is the stress the plates
 carry.  The standard error of each is the scatter of the same quantity
@@ -725,6 +730,11 @@ def _derive(m, diameter, density, fluid_viscosity, alpha):
     rho = m["density"]
     temps = m["fluct"] / rho
     temp = temps.mean()
+    # the kinetic stress about each grain's own CG velocity, V(y_i): its diagonal
+    # is rho T_a (m["fluct"]); Weinhart's about V(y) adds rho gamma_dot^2 s^2 to
+    # xx, a kernel-width term, so the kinetic share is taken without it
+    own = kinetic.copy()
+    own[np.diag_indices(3)] = m["fluct"]
     out = {
         "bed_shear_stress": shear,
         "bed_pressure": pressure,
@@ -739,7 +749,7 @@ def _derive(m, diameter, density, fluid_viscosity, alpha):
         "friction": abs(shear) / pressure,
         "dimensionless_temperature": density * temp / pressure,
         "temperature_anisotropy": temps[0] / temps[1],
-        "kinetic_stress_ratio": _deviator_norm(kinetic) / _deviator_norm(stress),
+        "kinetic_stress_ratio": _deviator_norm(own) / _deviator_norm(stress - kinetic + own),
     }
     out.update(dimensionless_numbers(m["shear_rate"], pressure, diameter, density,
                                      solid_fraction=rho / density,

@@ -166,6 +166,29 @@ def test_linear_velocity_field_gives_the_prescribed_shear_rate():
     assert series["shear_rate"][0] == pytest.approx(gamma, rel=1e-7)
 
 
+def test_kinetic_stress_ratio_has_no_kernel_width_term():
+    """The kinetic share |sigma_k^D| / |sigma^D| (seed Fig. SIGMA_SIGMA) uses the
+    kinetic stress about each grain's own CG velocity: Weinhart's sigma_k,xx
+    carries rho gamma^2 s^2 (previous test), which grows with the kernel width s
+    and as I^2; the ratio must not see it.  Bulk means built by hand: grain
+    fluctuations rho T = (3, 2, 2) Pa, kinetic xy -0.5 Pa, contact stress
+    P = 1000 Pa, tau = 400 Pa; widths d/4 and d/2, gamma = 200 s^-1."""
+    rho, gamma = 600.0, 200.0
+    fluct = np.array([3.0, 2.0, 2.0])
+    contact = np.array([[1000.0, -400.0, 0.0], [-400.0, 1000.0, 0.0], [0.0, 0.0, 1000.0]])
+    own = np.diag(fluct)
+    own[0, 1] = own[1, 0] = -0.5
+    expected = rh._deviator_norm(own) / rh._deviator_norm(own + contact)
+    ratios = []
+    for s in (D / 4, D / 2):
+        kinetic = own.copy()
+        kinetic[0, 0] += rho * gamma**2 * s**2
+        m = {"stress": kinetic + contact, "kinetic": kinetic, "fluct": fluct, "density": rho,
+             "shear_rate": gamma, "number": 1.0, "contacts": 3.0}
+        ratios.append(rh._derive(m, D, RHO, None, 1.0)["kinetic_stress_ratio"])
+    np.testing.assert_allclose(ratios, expected, rtol=1e-12)
+
+
 # --------------------------------------------------------------------------
 # Kernels against their naive twins; the virial
 # --------------------------------------------------------------------------
