@@ -513,3 +513,20 @@ def test_transient_mode_pads_for_the_last_arrival():
     with pytest.warns(UserWarning, match="shorter than the response's last arrival"):
         short = synthesize(force, fs, green, sampling_rate=250.0, periodic=False, coda=0.5)[0]
     assert np.abs(short.data - long.data[:short.stats.npts]).max() > 0.1 * np.abs(long.data).max()
+
+
+def test_ready_made_response_with_another_rate_warns():
+    """A Response built for 250 Hz (its digitiser stage says so) used for a 500 Hz
+    trace: the numbers are right (a flat one-tap stage) but the attached metadata
+    would say 250 Hz, so it warns; built for 500 Hz it does not."""
+    fs = 10000.0
+    x = np.random.default_rng(0).normal(size=20000) + 100.0
+    green = DelayGreen()
+    made = response.instrument_response("geophone-5hz", digitizer_gain=1e6)
+    with pytest.warns(UserWarning, match="stage 2 records a sampling rate of 250 Hz"):
+        synthesize(x, fs, green, response=made, output="COUNTS", sampling_rate=500.0)
+    right = response.instrument_response("geophone-5hz", digitizer_gain=1e6, sampling_rate=500.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        st = synthesize(x, fs, green, response=right, output="COUNTS", sampling_rate=500.0)
+    assert st[0].stats.response.response_stages[-1].decimation_input_sample_rate == 500.0

@@ -194,6 +194,17 @@ def _check_green(green):
         raise ValueError(f"green.distance must be a finite distance >= 0 m; got {distance!r}")
 
 
+def _check_stage_rates(resp, sampling_rate):
+    """Warn when a ready-made response's digitiser stage records another sampling rate."""
+    for stage in resp.response_stages:
+        rate = getattr(stage, "decimation_input_sample_rate", None)
+        if rate is not None and abs(float(rate) - sampling_rate) > 1e-9 * sampling_rate:
+            warnings.warn(f"response: stage {stage.stage_sequence_number} records a sampling rate of "
+                          f"{float(rate):g} Hz, the trace is made at {sampling_rate:g} Hz; the attached "
+                          f"response keeps the stage as given (build it with "
+                          f"instrument_response(..., sampling_rate={sampling_rate:g}))", stacklevel=3)
+
+
 def _last_arrival(green, max_frequency):
     """``green.last_arrival(max_frequency)`` [s]; for a duck-typed Green's function without
     it, its ``first_arrival()``, or 0 without either (then only the record's length pads)."""
@@ -518,7 +529,11 @@ def synthesize(force, sample_rate, green, response=None, output="VEL", network="
     f = np.arange(n_bins) * (sr / n_out)
     gain = _antialias(f, sr)
     if output == "COUNTS":
-        resp = _response.instrument_response(response)
+        if isinstance(response, (str, _response.Sensor)):
+            resp = _response.instrument_response(response, sampling_rate=sr)
+        else:
+            resp = _response.instrument_response(response)
+            _check_stage_rates(resp, sr)
         gain = gain * _response.evaluate(resp, f, "DISP")  # counts per m
         out_units = resp.instrument_sensitivity.output_units
     else:
