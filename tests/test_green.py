@@ -108,29 +108,55 @@ def test_rayleigh_causality():
     assert (bad[t > n / fs / 2] ** 2).sum() / (bad ** 2).sum() > 0.99
 
 
-def test_rayleigh_last_arrival_bounds_the_energy():
-    """The impulse response at 1 km has almost all its energy before last_arrival
-    (by construction 1e-6 of it lies above the edge frequency; measured after
-    last_arrival: 2-3e-7, so 1e-5 leaves room for the pulse width; after twice
-    the first arrival lies 99.6 % of it); with dispersion it is the slow, high-frequency
-    end, r / v_u(f_edge), capped by max_frequency; without dispersion r / v0
-    plus the pulse half-width; and a Lamb half-space's is 4 r / c_R."""
-    g = RayleighGreen(1000.0)
-    fs, n = 200.0, 2 ** 16
+@pytest.mark.parametrize("kwargs", [{}, {"xi": 0.0}, {"xi": 0.05, "eta": 0.5}, {"xi": -0.3}])
+def test_rayleigh_last_arrival_bounds_the_energy(kwargs):
+    """After last_arrival (band 2-125 Hz, velocity) at most ARRIVAL_ENERGY_FRACTION
+    (1e-6) of the impulse response's energy arrives, checked on a 16x longer
+    window than response_end needed, with synthesis' own anti-alias taper and the
+    same low cut (1.5e-6 allowed: the two windows resolve the low cut
+    differently); a time 10 % earlier lets more through. Dispersion (either sign
+    of xi), the constant-Q pulse's t^-3 energy tail and the band edge all set it:
+    at 1 km it is 3.33 s (default) and 1.72 s (xi = 0, group arrival 0.77 s)."""
+    from basalseis.seismic.synthesis import _antialias
+
+    g = RayleighGreen(1000.0, **kwargs)
+    last = g.last_arrival(125.0, min_frequency=2.0, derivative=1)
+    fs, n = 250.0, 2 ** 16
+    f = np.fft.rfftfreq(n, 1 / fs)[1:]
+    weight = _antialias(f, fs) * 2j * np.pi * f * 0.5 * (1 - np.cos(np.pi * np.clip(f - 1.0, 0, 1)))
+    energy = np.zeros(n)
+    for motion in ("Z", "R", "T"):
+        rows = np.concatenate([np.zeros((3, 1)), g.transfer(f, motion) * weight], axis=1)
+        energy += (np.fft.irfft(rows, n, axis=1) ** 2).sum(axis=0)
     t = np.arange(n) / fs
-    last = g.last_arrival(100.0)
-    h = _impulse(g, fs, n, "Z")
-    for row in (0, 1):
-        e = h[row] ** 2
-        assert e[(t > last) & (t < n / fs / 2)].sum() / e.sum() < 1e-5
-    assert g.first_arrival() < last < 1000.0 / g.group_velocity(100.0)[0]
-    assert g.last_arrival(5.0) == pytest.approx(1000.0 / g.group_velocity(5.0)[0] * (1 + 0.5 / 20.0))
-    flat = RayleighGreen(1000.0, xi=0.0, q0=50.0)
-    assert flat.last_arrival(100.0) == pytest.approx(1000.0 / 1295.0 * (1 + 0.01), rel=1e-14)
+    causal = t < n / fs / 2
+    after = energy[causal & (t >= last)].sum() / energy.sum()
+    assert after <= 1.5e-6
+    assert energy[causal & (t >= 0.9 * last)].sum() / energy.sum() > after
+    assert last > g.first_arrival() if kwargs.get("xi", 0.374) >= 0 else last > 1.0
+
+
+def test_last_arrival_of_the_other_responses():
+    """Lamb: 4 r / c_R; any object with a transfer function goes through
+    response_end (a pure delay of 0.4 s through a 2-125 Hz band reads
+    1.56 s: the delay plus the low cut's own ringing); bad bands name the
+    parameter."""
+    from basalseis.seismic.green import response_end
+
     lamb = LambGreen(1000.0, vp=2000.0, vs=1155.0, density=2650.0)
     assert lamb.last_arrival(100.0) == pytest.approx(4000.0 / lamb.rayleigh_velocity, rel=1e-15)
+
+    class Delay:
+        def transfer(self, frequency, motion="Z"):
+            return np.exp(-2j * np.pi * np.asarray(frequency) * 0.4)[None, :] * np.ones((3, 1))
+
+    assert 0.4 < response_end(Delay(), 125.0, 2.0) < 2.5
     with pytest.raises(ValueError, match="max_frequency"):
-        g.last_arrival(-1.0)
+        response_end(Delay(), -1.0)
+    with pytest.raises(ValueError, match="min_frequency"):
+        response_end(Delay(), 125.0, 200.0)
+    with pytest.raises(ValueError, match="derivative"):
+        response_end(Delay(), 125.0, 2.0, derivative=3)
 
 
 def test_rayleigh_first_arrival_energy_fraction():

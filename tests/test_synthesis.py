@@ -38,6 +38,9 @@ class DelayGreen:
     def first_arrival(self):
         return self.delay
 
+    def last_arrival(self, max_frequency, min_frequency=None, derivative=0):
+        return self.delay
+
 
 class TsaiGreen:
     """Tsai et al. (2012) vertical Rayleigh response to a vertical point force, written inline.
@@ -490,29 +493,31 @@ def test_detectability_with_rayleigh_green_matches_the_inline_tsai():
 
 
 @pytest.mark.skipif(not HAS_GREEN, reason="basalseis.seismic.green not available")
-def test_transient_mode_pads_for_the_last_arrival():
-    """At 1 km a dispersive Rayleigh wave's high frequencies arrive seconds after the
-    force (v_u(100 Hz) = 168 m/s: 5.9 s; attenuated, so last_arrival, by energy, is 3.3 s). A 0.5 s record padded by its own length
-    would wrap them onto the trace's start (relative error ~1 measured before the
-    default followed green.last_arrival); with the default coda the trace equals one
-    padded by 60 s over its length, to the energy left after last_arrival (the
-    residual measured: 2.2e-4 of the peak, so 1e-3 is safe; a 0.5 s coda errs by 1.06), and a short coda warns."""
+@pytest.mark.parametrize("output", ["DISP", "VEL"])
+def test_transient_mode_pads_for_the_last_arrival(output):
+    """At 1 km a dispersive Rayleigh wave keeps arriving for seconds (v_u(100 Hz) =
+    168 m/s: 5.9 s, attenuated). A 0.5 s record padded by its own length wrapped
+    that onto the trace's start (error 1.06 of the peak). With the default coda
+    (green.last_arrival over the trace's band) a pulse at the record's very end
+    comes out as with a 120 s coda: the part left over holds 1.5e-6 (DISP: the far-field
+    model's low-frequency tail below the record's band) and 5e-7 (VEL) of the
+    energy, measured 1.8e-3 and 2.3e-3 of the peak at most, so 5e-3; the
+    tests' own TsaiGreen (no last_arrival) is padded by response_end; a short
+    coda warns and errs by ~1."""
     from basalseis.seismic.green import RayleighGreen
 
     fs, n = 10000.0, 5000
     t = np.arange(n) / fs
-    force = np.exp(-0.5 * ((t - 0.05) / 0.002) ** 2)
-    green = RayleighGreen(1000.0)
-    latest = green.last_arrival(125.0)
-    assert 3.0 < latest < 1000.0 / green.group_velocity(125.0)[0]
-    trace = synthesize(force, fs, green, sampling_rate=250.0, periodic=False)[0]
-    assert trace.stats.npts >= latest * 250.0
-    long = synthesize(force, fs, green, sampling_rate=250.0, periodic=False, coda=60.0)[0]
-    err = np.abs(trace.data - long.data[:trace.stats.npts]).max() / np.abs(long.data).max()
-    assert err < 1e-3
+    force = np.exp(-0.5 * ((t - 0.48) / 0.002) ** 2)
+    for green in (RayleighGreen(1000.0), TsaiGreen(1000.0)):
+        trace = synthesize(force, fs, green, output=output, sampling_rate=250.0, periodic=False)[0]
+        assert trace.stats.npts > 3.0 * 250.0
+        long = synthesize(force, fs, green, output=output, sampling_rate=250.0, periodic=False, coda=120.0)[0]
+        peak = np.abs(long.data).max()
+        assert np.abs(trace.data - long.data[:trace.stats.npts]).max() < 5e-3 * peak
     with pytest.warns(UserWarning, match="shorter than the response's last arrival"):
-        short = synthesize(force, fs, green, sampling_rate=250.0, periodic=False, coda=0.5)[0]
-    assert np.abs(short.data - long.data[:short.stats.npts]).max() > 0.1 * np.abs(long.data).max()
+        short = synthesize(force, fs, green, output=output, sampling_rate=250.0, periodic=False, coda=0.5)[0]
+    assert np.abs(short.data - long.data[:short.stats.npts]).max() > 0.1 * peak
 
 
 def test_ready_made_response_with_another_rate_warns():
@@ -523,7 +528,7 @@ def test_ready_made_response_with_another_rate_warns():
     x = np.random.default_rng(0).normal(size=20000) + 100.0
     green = DelayGreen()
     made = response.instrument_response("geophone-5hz", digitizer_gain=1e6)
-    with pytest.warns(UserWarning, match="stage 2 records a sampling rate of 250 Hz"):
+    with pytest.warns(UserWarning, match="decimation stages end at 250 Hz"):
         synthesize(x, fs, green, response=made, output="COUNTS", sampling_rate=500.0)
     right = response.instrument_response("geophone-5hz", digitizer_gain=1e6, sampling_rate=500.0)
     with warnings.catch_warnings():

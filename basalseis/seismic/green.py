@@ -4,8 +4,10 @@ A Green's function here is the ground displacement at a station per unit force
 applied by the flow on the ground surface. Every class is a :class:`Green` and
 offers the same two things: ``transfer(frequency, motion)``, the complex
 displacement transfer function in m/N (for PSD forward models and, through an
-inverse FFT, for time series), and ``first_arrival()``, the earliest time at
-which energy reaches the station.
+inverse FFT, for time series), ``first_arrival()``, the earliest time at
+which energy reaches the station, and ``last_arrival(max_frequency)``, the time
+by which it has all arrived (:func:`response_end`, which sizes the padding of
+a transient synthesis).
 
 * :class:`RayleighGreen` -- the far-field Rayleigh-wave model of Tsai et al.
   (2012) with power-law dispersion and attenuation, the model of eseis'
@@ -81,6 +83,7 @@ from __future__ import annotations
 import abc
 import math
 import numbers
+import warnings
 
 import numpy as np
 import scipy.optimize
@@ -91,6 +94,7 @@ __all__ = [
     "MOTIONS",
     "POISSON_ELLIPTICITY",
     "ARRIVAL_ENERGY_FRACTION",
+    "response_end",
     "Green",
     "RayleighGreen",
     "LambGreen",
@@ -222,6 +226,96 @@ def _dtft(samples, dt, frequency):
 # --------------------------------------------------------------------------
 # The common interface
 # --------------------------------------------------------------------------
+def response_end(green, max_frequency, min_frequency=None, derivative=0):
+    """Time by which an impulse's response has arrived at the station, s after the impulse.
+
+    Energy criterion, computed numerically from ``green.transfer`` (so it
+    works for any Green's function, duck-typed ones included): the impulse
+    response of the chosen ``derivative`` (0 displacement, 1 velocity, 2
+    acceleration), summed over the three force components and the Z, R and T
+    channels, band-limited the way the synthesis does it (flat to 0.8
+    ``max_frequency``, raised cosine to 0 at ``max_frequency``) and cut below
+    ``min_frequency`` (raised cosine from 0 at min_frequency / 2), is sampled at
+    ``2 max_frequency`` on a window that starts at 4 / ``min_frequency`` and
+    doubles (up to 2^22 samples) until its third quarter, where late energy
+    wrapped round would show, holds at most half of
+    :data:`ARRIVAL_ENERGY_FRACTION` of the total (the last quarter holds
+    negative times: a constant-Q model's acausal precursor is not late). The
+    result is the time after which the rest of that fraction arrives. It is
+    an upper estimate: the low cut rings for about 2 / min_frequency itself
+    (a pure 0.4 s delay reads 1.56 s with min_frequency = 2 Hz), which the
+    synthesis, without that cut, does not; subtracting that ringing would
+    cut a dispersive response short (tried: errors of 0.3-0.8 of the peak). This covers dispersion (xi of
+    either sign), the long Lorentzian tails of a constant-Q pulse (its energy
+    falls only as t^-3) and a band's edge. Measured for RayleighGreen at
+    1 km, band 2-125 Hz: 3.24 s (displacement) and 3.33 s (velocity) with
+    the default xi = 0.374, 2.56 and 1.72 s without dispersion, where the
+    group arrival alone is 0.77 s and the constant-Q pulse's tail makes the
+    rest.
+
+    Parameters
+    ----------
+    green : Green or any object with ``transfer(frequency, motion)``
+        The response, m/N.
+    max_frequency : float
+        Top of the band, Hz (> 0).
+    min_frequency : float, optional
+        Bottom of the band, Hz, in (0, max_frequency); default
+        ``max_frequency / 1e4``. It sets the first window, 4 / min_frequency.
+        The cut matters for displacement: the far-field Rayleigh model's
+        |G|^2 ~ f^(1 + 5 xi) at low f gives an impulse response whose energy
+        falls only as t^-(1 + 5 xi), so without a bottom to the band no window
+        holds it. :func:`~basalseis.seismic.synthesize` passes the record's
+        lowest frequency, 1 / its duration.
+    derivative : {0, 1, 2}
+        Output: displacement, velocity or acceleration.
+
+    Returns
+    -------
+    float
+        Time, s (>= 0). If 2^22 samples do not hold the response, the window's
+        half length (a warning says so).
+    """
+    f_max = _number(max_frequency, "max_frequency", "Hz", minimum=0.0)
+    f_min = f_max * 1e-4 if min_frequency is None else _number(min_frequency, "min_frequency", "Hz", minimum=0.0)
+    if f_min >= f_max:
+        raise ValueError(f"min_frequency ({f_min:g} Hz) must be below max_frequency ({f_max:g} Hz)")
+    if derivative not in (0, 1, 2):
+        raise ValueError(f"derivative must be 0, 1 or 2; got {derivative!r}")
+    fs = 2.0 * f_max
+    n = 2 ** max(6, int(math.ceil(math.log2(4.0 * fs / f_min))))
+    limit = 2 ** 22
+    while True:
+        f = np.fft.rfftfreq(n, 1.0 / fs)[1:]
+        edge = 0.8 * f_max
+        taper = np.where(f <= edge, 1.0, 0.5 * (1.0 + np.cos(np.pi * np.clip((f - edge) / (f_max - edge), 0, 1))))
+        taper *= 0.5 * (1.0 - np.cos(np.pi * np.clip(2.0 * f / f_min - 1.0, 0, 1)))
+        weight = taper * (2j * np.pi * f) ** derivative
+        energy = np.zeros(n)
+        for motion in MOTIONS:
+            rows = np.asarray(green.transfer(f, motion)) * weight[None, :]
+            spectrum = np.concatenate([np.zeros((3, 1), complex), rows], axis=1)
+            energy += np.sum(np.fft.irfft(spectrum, n, axis=1) ** 2, axis=0)
+        total = float(energy.sum())
+        if total <= 0.0:
+            return 0.0
+        # the third quarter of the window: late energy wrapped round lands here;
+        # the last quarter holds negative times (a constant-Q model's acausal
+        # precursor, about 1e-5 of the energy for RayleighGreen, is no late arrival)
+        late = float(energy[n // 2:3 * n // 4].sum())
+        if late <= 0.5 * ARRIVAL_ENERGY_FRACTION * total or n >= limit:
+            break
+        n *= 2
+    if late > 0.5 * ARRIVAL_ENERGY_FRACTION * total:
+        warnings.warn(f"response_end: {late / total:.2g} of the response's energy is still in the third quarter "
+                      f"of a {n / fs:g} s window; returning {0.5 * n / fs:g} s", stacklevel=2)
+        return 0.5 * n / fs
+    causal = energy[:n // 2]
+    after = np.cumsum(causal[::-1])[::-1]  # energy from each sample to the window's middle
+    k = int(np.argmax(after <= ARRIVAL_ENERGY_FRACTION * total - late))
+    return float(k / fs)
+
+
 class Green(abc.ABC):
     """Base class: the displacement at a station per unit basal force.
 
@@ -272,19 +366,29 @@ class Green(abc.ABC):
     def first_arrival(self):
         """Earliest arrival time of energy at the station, s after the force."""
 
-    def last_arrival(self, max_frequency):
-        """Time by which the response to an impulse has arrived, s after the force.
+    def last_arrival(self, max_frequency, min_frequency=None, derivative=0):
+        """Time by which the response to an impulse has arrived, s after the impulse.
 
-        An upper estimate, used to size the zero padding of a transient
-        synthesis (:func:`basalseis.seismic.synthesize` with
-        ``periodic=False``): energy after it is at most
-        :data:`ARRIVAL_ENERGY_FRACTION` of the total, for frequencies up to
-        ``max_frequency`` (Hz, > 0). This default, for a response without
-        dispersion or coda, is :meth:`first_arrival`; the dispersive and
-        recorded responses of this module override it.
+        See :func:`response_end`, which this calls: used to size the zero
+        padding of a transient synthesis (:func:`basalseis.seismic.synthesize`
+        with ``periodic=False``).
+
+        Parameters
+        ----------
+        max_frequency : float
+            Top of the band, Hz (> 0): the output's Nyquist frequency.
+        min_frequency : float, optional
+            Bottom of the band, Hz (> 0, below ``max_frequency``); default
+            ``max_frequency / 1e4``.
+        derivative : {0, 1, 2}
+            Displacement, velocity or acceleration.
+
+        Returns
+        -------
+        float
+            Time, s.
         """
-        _number(max_frequency, "max_frequency", "Hz", minimum=0.0)
-        return float(self.first_arrival())
+        return response_end(self, max_frequency, min_frequency, derivative)
 
     def impulse_response(self, sampling_rate, n_samples, motion="Z"):
         """Displacement per unit impulse, sampled, from the transfer function.
@@ -546,39 +650,6 @@ class RayleighGreen(Green):
         fraction = ARRIVAL_ENERGY_FRACTION if self.xi > 0 else 1.0 - ARRIVAL_ENERGY_FRACTION
         f_edge = (scipy.special.gammaincinv((p + 1.0) / q, fraction) / c) ** (1.0 / q)
         return float(r / self.group_velocity(f_edge)[0])
-
-    def last_arrival(self, max_frequency):
-        """Group arrival of the slowest frequency that carries energy, s (see :meth:`Green.last_arrival`).
-
-        With dispersion (xi > 0) high frequencies arrive last: this is the
-        group arrival of the frequency above which the impulse response
-        carries the fraction :data:`ARRIVAL_ENERGY_FRACTION` of its energy
-        (the same incomplete-gamma law as :meth:`first_arrival`), or of
-        ``max_frequency`` (Hz) if that is lower, plus the attenuation pulse
-        half-width r / (2 v_u Q) there. For xi < 0 the low frequencies come
-        last; the lowest considered is max_frequency / 1e4. Without
-        dispersion: r / v0 plus that half-width.
-        """
-        f_max = _number(max_frequency, "max_frequency", "Hz", minimum=0.0)
-        r = self.distance
-        p = 1.0 + 5.0 * self.xi
-        q = 1.0 + self.xi - self.eta
-        c = 2.0 * np.pi * r * (1.0 + self.xi) / (self.v0 * self.q0 * self.f0 ** (self.xi - self.eta))
-        if self.xi > 0:
-            f = f_max
-            if q > 0 and c > 0:
-                f_edge = (scipy.special.gammaincinv((p + 1.0) / q, 1.0 - ARRIVAL_ENERGY_FRACTION) / c) ** (1.0 / q)
-                f = min(f, f_edge)
-        elif self.xi < 0:
-            f = f_max * 1e-4
-            if q > 0 and c > 0:
-                f_edge = (scipy.special.gammaincinv((p + 1.0) / q, ARRIVAL_ENERGY_FRACTION) / c) ** (1.0 / q)
-                f = max(f, min(f_edge, f_max))
-        else:
-            f = f_max
-        v_u = float(self.group_velocity(f)[0])
-        quality = self.q0 * (f / self.f0) ** self.eta
-        return float(r / v_u * (1.0 + 0.5 / quality))
 
     def __repr__(self):
         return (f"RayleighGreen(distance={self.distance!r}, v0={self.v0!r}, xi={self.xi!r}, q0={self.q0!r}, "
@@ -1048,7 +1119,7 @@ class LambGreen(Green):
         """Arrival time of the P wave, r / vp, s: the response is exactly zero before it."""
         return self.distance / self.vp
 
-    def last_arrival(self, max_frequency):
+    def last_arrival(self, max_frequency, min_frequency=None, derivative=0):
         """Four times the Rayleigh arrival, 4 r / c_R, s (see :meth:`Green.last_arrival`).
 
         After the Rayleigh pulse the step response relaxes to its static
@@ -1057,7 +1128,12 @@ class LambGreen(Green):
         cross terms (radial force on Z, vertical force on R). Of their static
         offset, 16-27 % remains at 2 r / c_R, 3-6 % at 4 r / c_R and 1-2 %
         at 6 r / c_R (measured with :meth:`step_response` for Poisson ratios
-        0.25 and 0.40), whatever ``max_frequency``.
+        0.25 and 0.40), whatever the band. The impulse response's energy after
+        4 r / c_R, band-limited to 125 Hz as :func:`response_end` does it, is
+        below 1e-8 of its total. (:func:`response_end` would give the same
+        bound, at the cost of evaluating the Lamb transfer on a long grid.)
+
+        Parameters and returns as :meth:`Green.last_arrival`.
         """
         _number(max_frequency, "max_frequency", "Hz", minimum=0.0)
         return 4.0 * self.distance / self.rayleigh_velocity
@@ -1294,8 +1370,11 @@ class EmpiricalGreen(Green):
             times.append(start + min(k, data.size - 1) / self.sampling_rate)
         return float(min(times))
 
-    def last_arrival(self, max_frequency):
-        """End of the longest recorded response, s after the impulse (see :meth:`Green.last_arrival`)."""
+    def last_arrival(self, max_frequency, min_frequency=None, derivative=0):
+        """End of the longest recorded response, s after the impulse (see :meth:`Green.last_arrival`).
+
+        Parameters and returns as :meth:`Green.last_arrival`; the band does not matter here.
+        """
         _number(max_frequency, "max_frequency", "Hz", minimum=0.0)
         return float(max(start + data.size / self.sampling_rate for data, start in self._data.values()))
 
@@ -1383,10 +1462,6 @@ class Footprint(Green):
     def first_arrival(self):
         """Earliest first arrival among the sub-areas, s."""
         return float(min(g.first_arrival() for g in self.greens))
-
-    def last_arrival(self, max_frequency):
-        """Latest last arrival among the sub-areas, s (see :meth:`Green.last_arrival`)."""
-        return float(max(g.last_arrival(max_frequency) for g in self.greens))
 
     def __repr__(self):
         return f"Footprint({len(self.greens)} sub-areas, distance={self.distance!r}, azimuth={self.azimuth!r})"

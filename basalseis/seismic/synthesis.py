@@ -52,7 +52,8 @@ record; the record is zero-padded by ``coda`` seconds, so arrivals and
 codas up to that long are not wrapped around. The default is the longer of
 the record's own length and the Green's function's
 :meth:`~basalseis.seismic.green.Green.last_arrival` in the output band (at
-1 km a dispersive Rayleigh wave's 100 Hz arrives 6 s after the force).
+1 km a dispersive Rayleigh wave's velocity has all arrived 3.3 s after an
+impulse).
 
 References
 ----------
@@ -195,24 +196,30 @@ def _check_green(green):
 
 
 def _check_stage_rates(resp, sampling_rate):
-    """Warn when a ready-made response's digitiser stage records another sampling rate."""
+    """Warn when a response's decimation chain ends at another sampling rate than the trace's.
+
+    The output rate is that of the last stage that records one: its input rate over its
+    decimation factor. (A preset without a digitiser has no such stage.)"""
+    rate = None
     for stage in resp.response_stages:
-        rate = getattr(stage, "decimation_input_sample_rate", None)
-        if rate is not None and abs(float(rate) - sampling_rate) > 1e-9 * sampling_rate:
-            warnings.warn(f"response: stage {stage.stage_sequence_number} records a sampling rate of "
-                          f"{float(rate):g} Hz, the trace is made at {sampling_rate:g} Hz; the attached "
-                          f"response keeps the stage as given (build it with "
-                          f"instrument_response(..., sampling_rate={sampling_rate:g}))", stacklevel=3)
+        given = getattr(stage, "decimation_input_sample_rate", None)
+        if given is not None:
+            rate = float(given) / float(getattr(stage, "decimation_factor", None) or 1)
+    if rate is not None and abs(rate - sampling_rate) > 1e-9 * sampling_rate:
+        warnings.warn(f"response: its decimation stages end at {rate:g} Hz, the trace is made at "
+                      f"{sampling_rate:g} Hz; the attached response keeps its stages as given (build it "
+                      f"with instrument_response(..., sampling_rate={sampling_rate:g}))", stacklevel=3)
 
 
-def _last_arrival(green, max_frequency):
-    """``green.last_arrival(max_frequency)`` [s]; for a duck-typed Green's function without
-    it, its ``first_arrival()``, or 0 without either (then only the record's length pads)."""
-    for name, args in (("last_arrival", (max_frequency,)), ("first_arrival", ())):
-        method = getattr(green, name, None)
-        if callable(method):
-            return float(method(*args))
-    return 0.0
+def _last_arrival(green, max_frequency, min_frequency, derivative):
+    """When the response has all arrived, s: ``green.last_arrival`` if it has one, else
+    :func:`basalseis.seismic.green.response_end` from its transfer function."""
+    from .green import response_end
+
+    method = getattr(green, "last_arrival", None)
+    if callable(method):
+        return float(method(max_frequency, min_frequency=min_frequency, derivative=derivative))
+    return response_end(green, max_frequency, min_frequency, derivative)
 
 
 def _transfer(green, frequency, motion):
@@ -441,7 +448,10 @@ def synthesize(force, sample_rate, green, response=None, output="VEL", network="
     coda : float, optional
         With ``periodic=False``, zero padding after the record (s), >= 0;
         default the longer of the record's duration and
-        ``green.last_arrival(sampling_rate / 2)``, the time by which the
+        ``green.last_arrival(sampling_rate / 2, 1 / record duration,
+        derivative of the output)`` (or
+        :func:`basalseis.seismic.green.response_end` for a Green's function
+        without that method), an upper estimate of the time by which the
         response has arrived (a shorter ``coda`` warns: the late arrivals
         wrap onto the trace's start).
 
@@ -503,7 +513,8 @@ def synthesize(force, sample_rate, green, response=None, output="VEL", network="
         n_in = (n // p) * p
         x = x[:, :n_in]
     else:
-        latest = _last_arrival(green, 0.5 * sr)
+        # the band the trace resolves, for the output's derivative (counts: a velocity sensor)
+        latest = _last_arrival(green, 0.5 * sr, min(fs / n, 0.25 * sr), _DERIVATIVE.get(output, 1))
         if coda is None:
             pad = max(n, int(np.ceil(latest * fs)))
         else:
@@ -513,7 +524,8 @@ def synthesize(force, sample_rate, green, response=None, output="VEL", network="
             pad = int(round(float(coda) * fs))
             if pad < latest * fs:
                 warnings.warn(f"coda ({float(coda):g} s) is shorter than the response's last arrival "
-                              f"({latest:.3g} s, green.last_arrival): arrivals after the trace's end wrap "
+                              f"({latest:.3g} s, an upper estimate by green.last_arrival or response_end): arrivals after "
+                              f"the trace's end wrap "
                               f"onto its start; pass coda >= {latest:.3g} or leave it at its default",
                               stacklevel=2)
         n_in = -(-(n + pad) // p) * p
@@ -529,11 +541,8 @@ def synthesize(force, sample_rate, green, response=None, output="VEL", network="
     f = np.arange(n_bins) * (sr / n_out)
     gain = _antialias(f, sr)
     if output == "COUNTS":
-        if isinstance(response, (str, _response.Sensor)):
-            resp = _response.instrument_response(response, sampling_rate=sr)
-        else:
-            resp = _response.instrument_response(response)
-            _check_stage_rates(resp, sr)
+        resp = _response.instrument_response(response)
+        _check_stage_rates(resp, sr)
         gain = gain * _response.evaluate(resp, f, "DISP")  # counts per m
         out_units = resp.instrument_sensitivity.output_units
     else:
