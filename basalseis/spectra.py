@@ -327,13 +327,13 @@ def psd(force, sample_rate=None, *, method="periodogram", window=None,
         coarser resolution; Parseval in expectation). ``"rms"``: root mean
         square of the same segment periodograms, the "RMS PSD" of the seed's
         figures. For Gaussian noise each segment periodogram is chi-squared
-        with two degrees of freedom, so the RMS of independent segments
-        exceeds the mean (Welch) by sqrt(2) (sqrt(3) at 0 Hz and Nyquist,
-        one degree of freedom). Overlapping Hann segments are correlated:
-        with the defaults the ratio measured 1.36 in interior bins and about
-        1.6 at 0 Hz and Nyquist. Use it to compare with the seed's figures,
-        not for absolute levels (a Lambda from it is about 1.36 times too
-        large).
+        with two degrees of freedom, so over many segments the RMS exceeds
+        the mean (Welch) by sqrt(2) (sqrt(3) at 0 Hz and Nyquist, one degree
+        of freedom). Over few it is less: with the defaults (15 segments) the
+        ratio measured 1.36 in interior bins and about 1.6 at 0 Hz and
+        Nyquist, as 15 independent segments give. Use it to compare with the
+        seed's figures, not for absolute levels (a Lambda from it is about
+        1.36 times too large).
     window : str, tuple or array_like, optional
         Data window (dimensionless), a :func:`scipy.signal.get_window` name or
         samples. Default ``"boxcar"`` for the periodogram, ``"hann"`` for the

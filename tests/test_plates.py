@@ -254,7 +254,10 @@ def test_damper_setter_keeps_the_motion_and_matches_set_top_plate():
         sim.run(steps=3000)
     np.testing.assert_array_equal(a.positions, b.positions)
     assert a.top_plate["height"] == b.top_plate["height"] != 0.0
-    # changing it mid-run leaves the plate's velocity as it was
+    # set on the moving plate, the slow velocity restarts at the plate's velocity
     v = a.top_plate["velocity"][1]
-    a.set_top_plate_damper(0.0, 0.0)
-    assert a.top_plate["velocity"][1] == v
+    assert v != 0.0
+    a.set_top_plate_damper(c, tau)
+    assert a._rigid[12] == v and a._rigid[5] == c
+    a.set_top_plate_damper(np.float32(0.0), 0)  # numpy numbers are numbers
+    assert a._rigid[5] == 0.0 and a._rigid[12] == 0.0 and a._rigid[13] == 0.0

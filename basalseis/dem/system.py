@@ -1,5 +1,6 @@
 """The user-facing DEM system: particles, walls, gravity, and the run loop."""
 import math
+import numbers
 
 import numba
 import numpy as np
@@ -571,7 +572,7 @@ class System:
             raise ValueError("set_top_plate_damper: the system has no top plate; call "
                              "set_top_plate first")
         for name, value in (("damping", damping), ("damping_time", damping_time)):
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
+            if isinstance(value, bool) or not isinstance(value, numbers.Real):
                 raise TypeError(f"{name} must be a number, got {type(value).__name__}")
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
