@@ -561,6 +561,13 @@ def sweep_run(velocity, runup, strains, monkeypatch):
     import basalseis.simulation
 
     monkeypatch.setattr(basalseis.simulation, "build", polydisperse_build)
+    # the whole run-up: the stationarity test compares block means within their
+    # noise, and a start-up at I ~ 0.2 is slower than that noise (it passed after a
+    # few blocks at 18.5 m/s and recorded a flow still at I = 0.14, bulk shear
+    # stress 13 % above the plate's)
+    steady_test = basalseis.simulation._is_steady
+    monkeypatch.setattr(basalseis.simulation, "_is_steady",
+                        lambda *args, **kwargs: (False, steady_test(*args, **kwargs)[1]))
     material = Material(D, RHO, friction=0.5)
     cell = shear_cell(diameter=D, size=(10, 10), height=20, wall_velocity=velocity,
                       pressure=10e3, material=material, seed=1, dt_factor=10)
@@ -568,7 +575,7 @@ def sweep_run(velocity, runup, strains, monkeypatch):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SteadyStateWarning)
         ds = simulate(cell, duration=strains * block, sample_rate=10e3,
-                      steady_tolerance=0.0, max_blocks=runup, rheology=True,
+                      max_blocks=runup, rheology=True,
                       rheology_interval=strains * block / 100)
     out = basalseis.rheology(ds, diameter=polydisperse_build.mean_diameter)
     folder = os.environ.get("BASALSEIS_SWEEP_DIR")
@@ -578,7 +585,7 @@ def sweep_run(velocity, runup, strains, monkeypatch):
     return out, ds
 
 
-@pytest.mark.slow  # skipped unless --runslow (tests/conftest.py); 34 min on one core
+@pytest.mark.slow  # skipped unless --runslow (tests/conftest.py); 21 min on one core
 def test_mu_of_I_sweep(monkeypatch):
     """mu(I), Phi(I), Theta(I) of five dry shear cells: the published dense-flow trends.
 
@@ -599,11 +606,11 @@ def test_mu_of_I_sweep(monkeypatch):
     * run-ups of ``SWEEP`` blocks; I = 1e-3 (one strain unit ~8 min here,
       ~10 needed) is left out.
 
-    Measured (2026-12-13, one shared core, 2010 s): I = 0.0047, 0.0164, 0.060,
-    0.163, 0.301 give mu = 0.356, 0.367, 0.403, 0.467, 0.532 (GDR MiDi 0.386,
-    0.396, 0.428, 0.478, 0.518), Phi = 0.592, 0.589, 0.579, 0.563, 0.541
-    (Phi_c = 0.591, a = 0.17), Theta = 5.5e-5 ... 2.6e-2 ~ I^1.48; the bulk
-    shear stress equals the plate's within 2.1 %.
+    Measured (2026-12-16, one core, 1262 s, run-ups forced): I = 0.0050, 0.0172,
+    0.057, 0.157, 0.311 give mu = 0.352, 0.365, 0.402, 0.461, 0.537 (GDR MiDi
+    0.386, 0.397, 0.426, 0.476, 0.520), Phi = 0.592, 0.589, 0.580, 0.564, 0.540
+    (Phi_c = 0.591, a = 0.17), Theta = 5.4e-5 ... 2.8e-2 ~ I^1.51; the bulk
+    shear stress equals the plate's within 3.0 %.
 
     Published values compared (tolerances below): GDR MiDi (2004) / Jop et
     al. (2006) mu(I) = mu_s + (mu_2 - mu_s)/(I_0/I + 1) with tan 20.9 deg,
