@@ -1,7 +1,7 @@
 """Coarse-grained rheology: kernels, contact listing, consistency with the plates, mu(I).
 
 Default-suite tests use hand-built lattices and one small shear cell at a
-coarse time step; the mu(I) sweep is ``@pytest.mark.slow`` (34 minutes on
+coarse time step; the mu(I) sweep is ``@pytest.mark.slow`` (21 minutes on
 one core, skipped unless ``pytest --runslow``; see its docstring).
 """
 import math
