@@ -241,17 +241,18 @@ def response_end(green, max_frequency, min_frequency=None, derivative=0):
     wrapped round would show, holds at most half of
     :data:`ARRIVAL_ENERGY_FRACTION` of the total (the last quarter holds
     negative times: a constant-Q model's acausal precursor is not late). The
-    result is the time after which the rest of that fraction arrives. It is
-    an upper estimate: the low cut rings for about 2 / min_frequency itself
-    (a pure 0.4 s delay reads 1.56 s with min_frequency = 2 Hz), which the
-    synthesis, without that cut, does not; subtracting that ringing would
-    cut a dispersive response short (tried: errors of 0.3-0.8 of the peak). This covers dispersion (xi of
-    either sign), the long Lorentzian tails of a constant-Q pulse (its energy
-    falls only as t^-3) and a band's edge. Measured for RayleighGreen at
-    1 km, band 2-125 Hz: 3.24 s (displacement) and 3.33 s (velocity) with
-    the default xi = 0.374, 2.56 and 1.72 s without dispersion, where the
-    group arrival alone is 0.77 s and the constant-Q pulse's tail makes the
-    rest.
+    result is the time after which the rest of that fraction arrives.
+
+    This covers dispersion (xi of either sign), the long Lorentzian tails of
+    a constant-Q pulse (its energy falls only as t^-3) and a band's edge.
+    Measured for RayleighGreen at 1 km, band 2-125 Hz: 3.24 s (displacement)
+    and 3.33 s (velocity) with the default xi = 0.374, 2.56 and 1.72 s
+    without dispersion, where the group arrival alone is 0.77 s and the
+    constant-Q pulse's tail makes the rest. It is an upper estimate: the low
+    cut rings for about 2 / min_frequency itself (a pure 0.4 s delay reads
+    1.56 s with min_frequency = 2 Hz), which the synthesis, without that
+    cut, does not. Subtracting that ringing would cut a dispersive response
+    short (tried: errors of 0.3-0.8 of the peak).
 
     Parameters
     ----------
@@ -312,8 +313,10 @@ def response_end(green, max_frequency, min_frequency=None, derivative=0):
         return 0.5 * n / fs
     causal = energy[:n // 2]
     after = np.cumsum(causal[::-1])[::-1]  # energy from each sample to the window's middle
-    k = int(np.argmax(after <= ARRIVAL_ENERGY_FRACTION * total - late))
-    return float(k / fs)
+    done = after <= ARRIVAL_ENERGY_FRACTION * total - late
+    if not done.any():
+        return 0.5 * n / fs
+    return float(int(np.argmax(done)) / fs)
 
 
 class Green(abc.ABC):
