@@ -87,6 +87,7 @@ Steps (seed: Simulation Setup, Wall Analyses):
    turns the snapshots into time-averaged profiles and bed averages.
 """
 import math
+import numbers
 import os
 import warnings
 
@@ -298,8 +299,11 @@ def plate_resonance(scene, sim, mass):
     return float(peak), float(power[k] / np.median(power[band])), sim.time - start
 
 
-def prepare(scene, progress=False, steady_tolerance=0.05, max_blocks=20):
+def prepare(scene, progress=False, steady_tolerance=0.05, max_blocks=20, min_blocks=1):
     """Build a scene and bring it to a steady state (steps 1-2 of the module doc).
+
+    ``min_blocks`` blocks are sheared before a passed stationarity test may end
+    the preparation (see :func:`simulate`).
 
     Returns
     -------
@@ -346,7 +350,7 @@ def prepare(scene, progress=False, steady_tolerance=0.05, max_blocks=20):
         if bar is not None:
             bar.update(block)
         steady, seen = _is_steady(scene, prev, cur, steady_tolerance)
-        if steady:
+        if steady and blocks >= min_blocks:
             break
         prev = cur
     if bar is not None:
@@ -630,7 +634,7 @@ def _dataset(chunks, times, attrs, tiles):
 
 def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, resume=False,
              sampling="instantaneous", chunk_duration=None, steady_tolerance=0.05,
-             max_blocks=20, rheology=False, rheology_interval=None):
+             max_blocks=20, rheology=False, rheology_interval=None, min_blocks=1):
     """Run a scene to a steady state and record its force plate.
 
     Parameters
@@ -667,6 +671,15 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
         Block limit of the stationarity test (blocks counted from the first
         one measured, so at least 2 for a comparison); when it is reached a
         ``SteadyStateWarning`` is issued and ``attrs["steady"]`` is 0.
+    min_blocks : int
+        Blocks sheared before a passed stationarity test may end the run-up,
+        1 (default) to ``max_blocks``.  The test compares block means within
+        their noise, so a start-up slower than that noise gets through: a
+        10 d polydisperse cell at 18.5 m/s passed after a few blocks at
+        I = 0.14, its bulk shear stress 13 % above the force plate's, and
+        reached I = 0.31 after 60 (``tests/test_rheology.py``, the mu(I)
+        sweep).  Set it for fast flows (I >~ 0.1), whose bulk momentum grows
+        for tens of strain units.
     rheology : bool, dict or basalseis.rheology.CoarseGraining
         Coarse-grain the flow during the recording (module doc, step 5):
         ``True`` with the default settings, or the settings (a dict of
@@ -708,6 +721,12 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
         raise ValueError(f"sampling must be 'instantaneous' or 'mean', got {sampling!r}")
     if resume and out is None:
         raise ValueError("resume=True needs out (the file to continue)")
+    for name, value in (("max_blocks", max_blocks), ("min_blocks", min_blocks)):
+        if isinstance(value, bool) or not isinstance(value, numbers.Real) or not (
+                math.isfinite(value) and value >= 1 and float(value).is_integer()):
+            raise ValueError(f"{name} must be a whole number >= 1, got {value!r}")
+    if min_blocks > max_blocks:
+        raise ValueError(f"min_blocks ({min_blocks}) must not exceed max_blocks ({max_blocks})")
     n_per = steps_per_sample(scene, sample_rate)
     n_samples = int(round(duration * sample_rate))
     if n_samples < 1:
@@ -748,7 +767,7 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
             info.pop("plate_damping")
     else:
         sim, info = prepare(scene, progress=progress, steady_tolerance=steady_tolerance,
-                            max_blocks=max_blocks)
+                            max_blocks=max_blocks, min_blocks=min_blocks)
         sim.set_timestep(1.0 / (sample_rate * n_per))
     attrs = _attrs(scene, sim, info, sample_rate, n_per, sampling)
     layout = None

@@ -96,7 +96,7 @@ PARTIAL = ".partial.nc"
 #: Environment of the LocalCluster's worker processes.
 WORKER_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
 #: Keys of a sweep file passed on to :func:`sweep` (besides ``scenes``, ``store``).
-FILE_OPTIONS = ("duration", "sample_rate", "sampling", "steady_tolerance", "max_blocks",
+FILE_OPTIONS = ("duration", "sample_rate", "sampling", "steady_tolerance", "max_blocks", "min_blocks",
                 "chunk_duration", "rheology", "rheology_interval", "retries")
 
 _FORMAT = "basalseis sweep store"
@@ -128,6 +128,8 @@ def _record_options(options):
         raise TypeError(f"sweep() got an unexpected keyword argument {unknown[0]!r} "
                         f"(simulate options: {', '.join(allowed)})")
     record = {k: options.get(k, params[k].default) for k in allowed if k not in _NOT_IN_ID}
+    if record.get("min_blocks") == 1:
+        record.pop("min_blocks")  # the default: runs made before the option keep their ids
     if "rheology" in record:
         if record["rheology"] is None or record["rheology"] is False:
             record["rheology"] = False

@@ -561,13 +561,6 @@ def sweep_run(velocity, runup, strains, monkeypatch):
     import basalseis.simulation
 
     monkeypatch.setattr(basalseis.simulation, "build", polydisperse_build)
-    # the whole run-up: the stationarity test compares block means within their
-    # noise, and a start-up at I ~ 0.2 is slower than that noise (it passed after a
-    # few blocks at 18.5 m/s and recorded a flow still at I = 0.14, bulk shear
-    # stress 13 % above the plate's)
-    steady_test = basalseis.simulation._is_steady
-    monkeypatch.setattr(basalseis.simulation, "_is_steady",
-                        lambda *args, **kwargs: (False, steady_test(*args, **kwargs)[1]))
     material = Material(D, RHO, friction=0.5)
     cell = shear_cell(diameter=D, size=(10, 10), height=20, wall_velocity=velocity,
                       pressure=10e3, material=material, seed=1, dt_factor=10)
@@ -576,6 +569,11 @@ def sweep_run(velocity, runup, strains, monkeypatch):
         warnings.simplefilter("ignore", SteadyStateWarning)
         ds = simulate(cell, duration=strains * block, sample_rate=10e3,
                       max_blocks=runup, rheology=True,
+                      # the whole run-up: the stationarity test compares block means within
+                      # their noise, and a start-up at I ~ 0.2 is slower than that noise (it
+                      # passed after a few blocks at 18.5 m/s and recorded a flow still at
+                      # I = 0.14, bulk shear stress 13 % above the plate's)
+                      min_blocks=runup,
                       rheology_interval=strains * block / 100)
     out = basalseis.rheology(ds, diameter=polydisperse_build.mean_diameter)
     folder = os.environ.get("BASALSEIS_SWEEP_DIR")

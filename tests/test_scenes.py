@@ -297,6 +297,28 @@ def test_plate_absorber_damps_the_plate_ringing():
     assert peak_power(0.0) > 1.3 * peak_power(absorber["mass"])
 
 
+def test_min_blocks_holds_the_run_up(monkeypatch):
+    """With a stationarity test that always passes, prepare stops at the first
+    comparison (2 blocks) unless min_blocks asks for more; bad values name the
+    parameter."""
+    import basalseis.simulation
+    from basalseis.simulation import prepare
+
+    cell = shear_cell(size=(8, 8), height=10, wall_velocity=5.0, seed=1, dt_factor=10)
+    steady_test = basalseis.simulation._is_steady
+    monkeypatch.setattr(basalseis.simulation, "_is_steady",
+                        lambda *args, **kwargs: (True, steady_test(*args, **kwargs)[1]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SmallDomainWarning)
+        _, quick = prepare(cell, max_blocks=5)
+        _, held = prepare(cell, max_blocks=5, min_blocks=4)
+    assert quick["blocks"] == 2 and held["blocks"] == 4 and held["steady"] == 1
+    with pytest.raises(ValueError, match="min_blocks .* must not exceed max_blocks"):
+        simulate(cell, duration=0.01, max_blocks=2, min_blocks=3)
+    with pytest.raises(ValueError, match="min_blocks must be a whole number >= 1"):
+        simulate(cell, duration=0.01, min_blocks=0)
+
+
 def test_simulate_is_the_function_after_importing_its_module():
     """basalseis.simulate stays the function (the module is basalseis.simulation)."""
     import basalseis.simulation  # noqa: F401

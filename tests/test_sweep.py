@@ -317,6 +317,7 @@ def test_run_ids_are_stable_and_name_the_record():
                          sample_rate=10000, max_blocks=1, sampling="instantaneous") == rid
     assert sweeps.run_id(_cell(0), chunk_duration=0.001, **RECORD) == rid
     assert sweeps.run_id(_cell(0), rheology=False, rheology_interval=1.0, **RECORD) == rid
+    assert sweeps.run_id(_cell(0), min_blocks=1, **RECORD) == rid  # the default: ids from before it stand
     others = {sweeps.run_id(_cell(1), **RECORD),
               sweeps.run_id(_cell(0), **{**RECORD, "duration": 0.003}),
               sweeps.run_id(_cell(0), **{**RECORD, "sample_rate": 20e3}),
@@ -326,8 +327,9 @@ def test_run_ids_are_stable_and_name_the_record():
               sweeps.run_id(_cell(0, material=Material(0.005, 1050.0, kn=3e4, friction=0.3)),
                             **RECORD),
               sweeps.run_id(_cell(0), **{**RECORD, "max_blocks": 2}),
+              sweeps.run_id(_cell(0), **{**RECORD, "max_blocks": 2, "min_blocks": 2}),
               sweeps.run_id(_cell(0, fluid=basalseis.Fluid.preset("water")), **RECORD)}
-    assert len(others) == 9 and rid not in others
+    assert len(others) == 10 and rid not in others
     chute = scenes.inclined_chute(size=(8, 8), height=20, angle=22.5, seed=3)
     assert sweeps.run_id(chute).startswith("inclined_chute-a22.5-s3-")
 
