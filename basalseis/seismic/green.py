@@ -283,14 +283,14 @@ def response_end(green, max_frequency, min_frequency=None, derivative=0):
         raise ValueError(f"min_frequency ({f_min:g} Hz) must be below max_frequency ({f_max:g} Hz)")
     if derivative not in (0, 1, 2):
         raise ValueError(f"derivative must be 0, 1 or 2; got {derivative!r}")
+    from .synthesis import _antialias  # the synthesis' own anti-alias gain (it imports this module)
+
     fs = 2.0 * f_max
     n = 2 ** max(6, int(math.ceil(math.log2(4.0 * fs / f_min))))
     limit = 2 ** 22
     while True:
         f = np.fft.rfftfreq(n, 1.0 / fs)[1:]
-        edge = 0.8 * f_max
-        taper = np.where(f <= edge, 1.0, 0.5 * (1.0 + np.cos(np.pi * np.clip((f - edge) / (f_max - edge), 0, 1))))
-        taper *= 0.5 * (1.0 - np.cos(np.pi * np.clip(2.0 * f / f_min - 1.0, 0, 1)))
+        taper = _antialias(f, fs) * 0.5 * (1.0 - np.cos(np.pi * np.clip(2.0 * f / f_min - 1.0, 0, 1)))
         weight = taper * (2j * np.pi * f) ** derivative
         energy = np.zeros(n)
         for motion in MOTIONS:
