@@ -42,7 +42,24 @@ Steps (seed: Simulation Setup, Wall Analyses):
    * and the newer block's own least-squares trend of the height (chute:
      velocity) over the block is at most ``max(floor, STEADY_SIGMAS * its
      standard error)``, so that a bed creeping faster than its noise is not
-     taken for steady.
+     taken for steady;
+   * shear cell: the **momentum balance**.  The grains' streamwise momentum
+     P_x = sum m v_x changes only by the net streamwise force on them (top
+     plate, force plate, fluid drag), so ``(mean P_x of the newer block -
+     mean P_x of the older) / block`` is the mean net force between the two
+     blocks [N] (quantity ``streamwise_imbalance``); in a steady flow the top
+     plate's pull equals the force plate's hold and it vanishes.  It passes
+     like the other quantities, with the forces' floor (``steady_tolerance``
+     of F_y).  A bed that must still gain momentum fails it while its forces
+     and height already look steady: it needs about rho Phi V^2 / (2 mu P)
+     blocks at full pull (~10 for an 8 d cell at 5 m/s, ~50 for the 10 d,
+     10 kPa cell of the mu(I) sweep at 18.5 m/s).  That 18.5 m/s cell passed
+     the other checks after 3 blocks at I = 0.14; with the momentum balance
+     it passes after 34, when the imbalance has fallen to ~0.1 F_x (0.7 F_x
+     over blocks 3-12).  The bed's momentum also wanders slowly in a steady
+     flow (8 d cell at I ~ 0.1: the block-to-block imbalance scatters by
+     4.6 % of F_x, three times its sub-block standard error), which is why
+     the floor is on F_y (~2.5 F_x) and not tighter.
 
    Before the noise term, the test compared 20 instantaneous samples per
    block with the 5 % floors alone; an 8 d cell's plate force fluctuates by
@@ -137,29 +154,39 @@ _STEADY_MAX_RHO = 0.5
 def _monitor(scene, sim, info, duration):
     """Sub-block means over a block of the quantities the stationarity test watches.
 
-    Returns an array (STEADY_SUB_BLOCKS, 3): the plate's shear force F_x and
-    normal force F_y (into the plate) [N], averaged over every time step with
-    :meth:`System.record`, and the top plate's height [m] (shear cell) or the
-    grains' mean streamwise velocity [m/s] (chute), averaged over the sample
-    instants.  Recording only reads the state: the block runs the same steps
-    as ``sim.run`` would (only the steps ending on a sample instant are not
-    fused with the next kick, which changes the last bits, not the physics),
-    and the same calls give the same bits for a given seed and thread count.
+    Returns an array (STEADY_SUB_BLOCKS, 3) for a chute and (STEADY_SUB_BLOCKS,
+    4) for a shear cell: the plate's shear force F_x and normal force F_y
+    (into the plate) [N], averaged over every time step with
+    :meth:`System.record`; then, averaged over the sample instants, the top
+    plate's height [m] (shear cell) or the grains' mean streamwise velocity
+    [m/s] (chute); and for a shear cell the grains' streamwise momentum
+    divided by the block's duration [N], whose change between two blocks is
+    the mean net streamwise force on the grains between them (the momentum
+    balance, module doc).  Recording only reads the state: the block runs
+    the same steps as ``sim.run`` would (only the steps ending on a sample
+    instant are not fused with the next kick, which changes the last bits,
+    not the physics), and the same calls give the same bits for a given seed
+    and thread count.
     """
     n_samples = STEADY_SUB_BLOCKS * STEADY_SUB_SAMPLES
     n_per = max(1, int(round(duration / sim.dt / n_samples)))
-    if isinstance(scene, ShearCell):
-        rec = sim.record(n_samples, n_per)
-        force = rec["mean"].sum(axis=1)
-        third = rec["top"][:, 0]
-    else:
-        grains = info["grains"]
-        force, third = np.zeros((n_samples, 3)), np.zeros(n_samples)
-        for k in range(n_samples):
-            force[k] = sim.record(1, n_per)["mean"].sum(axis=1)[0]
-            third[k] = sim.velocities[grains, 0].mean()
-    rows = np.column_stack([force[:, 0], -force[:, 1], third])
-    return rows.reshape(STEADY_SUB_BLOCKS, STEADY_SUB_SAMPLES, 3).mean(axis=1)
+    grains = info["grains"]
+    mass = sim.masses[grains]
+    shear = isinstance(scene, ShearCell)
+    force, third = np.zeros((n_samples, 3)), np.zeros(n_samples)
+    momentum = np.zeros(n_samples)
+    for k in range(n_samples):
+        rec = sim.record(1, n_per)
+        force[k] = rec["mean"].sum(axis=1)[0]
+        vx = sim.velocities[grains, 0]
+        if shear:
+            third[k] = rec["top"][0, 0]
+            momentum[k] = float(np.dot(mass, vx)) / duration
+        else:
+            third[k] = vx.mean()
+    columns = [force[:, 0], -force[:, 1], third] + ([momentum] if shear else [])
+    rows = np.column_stack(columns)
+    return rows.reshape(STEADY_SUB_BLOCKS, STEADY_SUB_SAMPLES, len(columns)).mean(axis=1)
 
 
 def _lag1(*residuals):
@@ -177,28 +204,33 @@ def _lag1(*residuals):
 
 
 def _steady_quantities(scene):
-    third = "top_plate_height" if isinstance(scene, ShearCell) else "grain_velocity_x"
-    return ("force_x", "force_y", third)
+    if isinstance(scene, ShearCell):
+        return ("force_x", "force_y", "top_plate_height", "streamwise_imbalance")
+    return ("force_x", "force_y", "grain_velocity_x")
 
 
 def _is_steady(scene, prev, cur, tolerance, sigmas=STEADY_SIGMAS):
     """The stationarity test (module doc, step 2) on two consecutive blocks.
 
-    ``prev`` and ``cur`` are :func:`_monitor` sub-block means (m, 3).  Returns
+    ``prev`` and ``cur`` are :func:`_monitor` sub-block means (m, 3) or (m, 4).  Returns
     ``(steady, diagnostics)``; the diagnostics (SI units, per block) are what
     ``simulate`` stores as ``steady_*`` attributes.
     """
     prev, cur = np.asarray(prev, float), np.asarray(cur, float)
-    m = cur.shape[0]
+    m, k = cur.shape
     force_scale = max(abs(float(cur[:, 1].mean())), 1e-300)
     if isinstance(scene, ShearCell):
         third_floor = HEIGHT_TOLERANCE * scene.diameter
     else:
         third_floor = tolerance * (abs(float(cur[:, 2].mean())) + math.sqrt(9.81 * scene.diameter))
-    floors = np.array([tolerance * force_scale, tolerance * force_scale, third_floor])
+    floors = [tolerance * force_scale, tolerance * force_scale, third_floor]
+    if k == 4:
+        # momentum balance: the net streamwise force on the grains, floored as the forces
+        floors.append(tolerance * force_scale)
+    floors = np.array(floors)
     diff = cur.mean(axis=0) - prev.mean(axis=0)
-    stderr = np.zeros(3)
-    for j in range(3):
+    stderr = np.zeros(k)
+    for j in range(k):
         ra, rc = prev[:, j] - prev[:, j].mean(), cur[:, j] - cur[:, j].mean()
         rho = _lag1(ra, rc)
         # the quieter block's scatter: a transient in either block does not widen the test
@@ -376,7 +408,7 @@ def prepare(scene, progress=False, steady_tolerance=0.05, max_blocks=20, min_blo
 
 def _steady_attrs(scene, seen, tolerance):
     """What the stationarity test saw in its last comparison, as dataset attributes."""
-    nan3 = np.full(3, np.nan)
+    nan3 = np.full(len(_steady_quantities(scene)), np.nan)
     seen = seen or {"difference": nan3, "stderr": nan3, "limit": nan3, "trend": np.nan,
                     "trend_stderr": np.nan, "trend_limit": np.nan}
     return {
@@ -674,12 +706,12 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
     min_blocks : int
         Blocks sheared before a passed stationarity test may end the run-up,
         1 (default) to ``max_blocks``.  The test compares block means within
-        their noise, so a start-up slower than that noise gets through: a
-        10 d polydisperse cell at 18.5 m/s passed after a few blocks at
-        I = 0.14, its bulk shear stress 13 % above the force plate's, and
-        reached I = 0.31 after 60 (``tests/test_rheology.py``, the mu(I)
-        sweep).  Set it for fast flows (I >~ 0.1), whose bulk momentum grows
-        for tens of strain units.
+        their noise, and its momentum balance holds a start-up only while the
+        net force on the grains exceeds ~5 % of F_y: a 10 d polydisperse cell
+        at 18.5 m/s passes after 34 blocks (after 3 without the momentum
+        balance, at I = 0.14) and reaches I = 0.31 after 60
+        (``tests/test_rheology.py``, the mu(I) sweep).  Set it for fast flows
+        (I >~ 0.1), whose bulk momentum grows for tens of strain units.
     rheology : bool, dict or basalseis.rheology.CoarseGraining
         Coarse-grain the flow during the recording (module doc, step 5):
         ``True`` with the default settings, or the settings (a dict of

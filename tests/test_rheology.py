@@ -569,10 +569,10 @@ def sweep_run(velocity, runup, strains, monkeypatch):
         warnings.simplefilter("ignore", SteadyStateWarning)
         ds = simulate(cell, duration=strains * block, sample_rate=10e3,
                       max_blocks=runup, rheology=True,
-                      # the whole run-up: the stationarity test compares block means within
-                      # their noise, and a start-up at I ~ 0.2 is slower than that noise (it
-                      # passed after a few blocks at 18.5 m/s and recorded a flow still at
-                      # I = 0.14, bulk shear stress 13 % above the plate's)
+                      # the whole run-up: without the momentum balance the stationarity test
+                      # passed after 3 blocks at 18.5 m/s and recorded a flow still at I = 0.14
+                      # (bulk shear stress 13 % above the plate's); with it, after 34 blocks,
+                      # ~0.1 F_x short of balance; these run-ups were measured with 60
                       min_blocks=runup,
                       rheology_interval=strains * block / 100)
     out = basalseis.rheology(ds, diameter=polydisperse_build.mean_diameter)

@@ -125,27 +125,30 @@ def test_steady_attrs_record_what_the_test_saw(small_run):
     standard errors), the height's trend over the last block within its own."""
     cell, ds, _ = small_run
     a = ds.attrs
-    assert a["steady_quantities"] == "force_x force_y top_plate_height"
+    assert a["steady_quantities"] == "force_x force_y top_plate_height streamwise_imbalance"
     assert a["steady_sigmas"] == STEADY_SIGMAS and a["steady_tolerance"] == 0.05
     assert 2 <= a["steady_blocks"] <= 20
     diff, se, limit = (np.asarray(a[k], float) for k in
                        ("steady_difference", "steady_stderr", "steady_limit"))
-    assert diff.shape == se.shape == limit.shape == (3,)
+    assert diff.shape == se.shape == limit.shape == (4,)
     assert np.all(se > 0) and np.all(np.abs(diff) <= limit)
     assert np.all(limit >= STEADY_SIGMAS * se * (1 - 1e-12))
     fy = float(ds["force_y"].mean())
     assert limit[0] >= 0.05 * 0.9 * fy and limit[2] >= HEIGHT_TOLERANCE * cell.diameter
+    assert limit[3] >= 0.05 * 0.9 * fy
     assert abs(a["steady_trend"]) <= a["steady_trend_limit"]
     assert a["steady_trend_limit"] >= STEADY_SIGMAS * a["steady_trend_stderr"] * (1 - 1e-12)
 
 
-def _blocks(rng, n, sd, mean=(1.5, 3.7, -0.01), m=STEADY_SUB_BLOCKS):
-    """n pairs of synthetic blocks of sub-block means (F_x, F_y [N], height [m])."""
-    return np.asarray(mean) + rng.normal(size=(n, 2, m, 3)) * np.asarray(sd)
+def _blocks(rng, n, sd, mean=(1.5, 3.7, -0.01, 40.0), m=STEADY_SUB_BLOCKS):
+    """n pairs of synthetic blocks of sub-block means (F_x, F_y [N], height [m],
+    grains' streamwise momentum over the block's duration [N])."""
+    return np.asarray(mean) + rng.normal(size=(n, 2, m, 4)) * np.asarray(sd)
 
 
-#: sub-block scatter of an 8 d cell at I ~ 0.15 (measured): 6 % and 13 % of F_y, 0.05 d
-_CELL_NOISE = (0.06 * 3.7, 0.13 * 3.7, 0.05 * 0.005)
+#: sub-block scatter of an 8 d cell at I ~ 0.15 (measured): 6 % and 13 % of F_y,
+#: 0.05 d, and 1 % of F_y for the momentum (2 % of F_x at I ~ 0.1)
+_CELL_NOISE = (0.06 * 3.7, 0.13 * 3.7, 0.05 * 0.005, 0.01 * 3.7)
 
 
 def test_stationarity_test_passes_noisy_stationary_blocks():
@@ -167,10 +170,10 @@ def test_stationarity_test_rejects_resolved_changes():
     cell = shear_cell(size=(8, 8), height=10)
     rng = np.random.default_rng(1)
     d, m = cell.diameter, STEADY_SUB_BLOCKS
-    quiet = (0.01, 0.01, 0.002 * d)
+    quiet = (0.01, 0.01, 0.002 * d, 0.01)
     prev, cur = _blocks(rng, 1, quiet)[0]
     assert _is_steady(cell, prev, cur, 0.05)[0]
-    shifted = cur + np.array([0.5, 0.0, 0.0])  # F_x up by 13 % of F_y, ~100 standard errors
+    shifted = cur + np.array([0.5, 0.0, 0.0, 0.0])  # F_x up by 13 % of F_y, ~100 standard errors
     steady, seen = _is_steady(cell, prev, shifted, 0.05)
     assert not steady and abs(seen["difference"][0]) > seen["limit"][0]
     creep = cur.copy()
@@ -182,14 +185,63 @@ def test_stationarity_test_rejects_resolved_changes():
     assert abs(seen["trend"]) > seen["trend_limit"]
 
 
+def test_momentum_balance_rejects_a_bed_still_speeding_up():
+    """Forces, height and trend steady, but the grains' momentum grew between
+    the blocks by 15 % of F_y per block: a net streamwise force, so not steady
+    (the floor is 5 % of F_y)."""
+    cell = shear_cell(size=(8, 8), height=10)
+    prev, cur = _blocks(np.random.default_rng(3), 1, (0.01, 0.01, 1e-5, 0.01))[0]
+    assert _is_steady(cell, prev, cur, 0.05)[0]
+    steady, seen = _is_steady(cell, prev, cur + np.array([0.0, 0.0, 0.0, 0.15 * 3.7]), 0.05)
+    assert not steady
+    assert seen["difference"][3] == pytest.approx(0.15 * 3.7, rel=0.05)
+    over = np.abs(seen["difference"]) > seen["limit"]
+    assert over.tolist() == [False, False, False, True]
+    assert seen["limit"][3] == pytest.approx(0.05 * cur[:, 1].mean())
+
+
+def test_fast_start_up_fails_the_momentum_balance():
+    """The streamwise momentum the monitor reads is the net force on the grains:
+    over 400 steps its change is minus the time integral of the contact forces
+    on both plates (velocity Verlet's trapezoid, to round-off; gravity has no x
+    part here).  An 8 d x 8 d x 10 d cell started at 5 m/s takes ~10 strain
+    units to bring its bed up to speed (rho Phi V^2 / (2 mu P) ~ 10 blocks):
+    the forces and the height look steady after a few, but the top plate
+    still pulls harder than the force plate holds (measured: 0.4-1.8 F_x for
+    blocks 2-10), so four blocks are not steady, and the warning says why."""
+    from basalseis.simulation import prepare
+
+    cell = shear_cell(size=(8, 8), height=10, wall_velocity=5.0, seed=1, dt_factor=10)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SmallDomainWarning)
+        with pytest.warns(SteadyStateWarning, match="streamwise_imbalance changed by"):
+            sim, info = prepare(cell, max_blocks=4)
+    assert info["steady"] == 0
+    diff, limit = info["steady_test"]["steady_difference"], info["steady_test"]["steady_limit"]
+    assert diff[3] > limit[3] > 0
+    # the momentum bookkeeping: Delta P_x = -int (F_top + F_plate) dt
+    grains, mass = info["grains"], sim.masses[info["grains"]]
+    before = float(np.dot(mass, sim.velocities[grains, 0]))
+    rec = sim.record(1, 1)
+    first = rec["inst"].sum(axis=1)[0, 0] + rec["top"][0, 2]
+    p0 = float(np.dot(mass, sim.velocities[grains, 0]))
+    rec = sim.record(400, 1)
+    on_plates = rec["inst"].sum(axis=1)[:, 0] + rec["top"][:, 2]
+    p1 = float(np.dot(mass, sim.velocities[grains, 0]))
+    forces = np.concatenate([[first], on_plates])
+    impulse = -sim.dt * float(np.sum(0.5 * (forces[1:] + forces[:-1])))
+    assert p1 - p0 == pytest.approx(impulse, rel=1e-9, abs=1e-12 * abs(before))
+    assert abs(p1 - p0) > 1e-3 * abs(p0)  # the bed is still being pulled along
+
+
 def test_transient_in_one_block_does_not_widen_the_test():
     """The top plate landing in the first sub-block of a block (1.5 d in 0.1
     strain) gives that block a huge scatter; the test takes the quieter block's
     scatter, so the next block's 0.15 d lower mean still fails."""
     cell = shear_cell(size=(8, 8), height=10)
     d = cell.diameter
-    prev, cur = _blocks(np.random.default_rng(2), 1, (0.1, 0.1, 0.01 * d),
-                        mean=(1.5, 3.7, -1.8 * d))[0]
+    prev, cur = _blocks(np.random.default_rng(2), 1, (0.1, 0.1, 0.01 * d, 0.1),
+                        mean=(1.5, 3.7, -1.8 * d, 40.0))[0]
     prev[0, 2] = -0.3 * d  # the other nine sub-blocks sit at -1.8 d, like the next block
     steady, seen = _is_steady(cell, prev, cur, 0.05)
     assert abs(seen["difference"][2]) == pytest.approx(0.15 * d, rel=0.2)
