@@ -19,10 +19,11 @@ Steps (seed: Simulation Setup, Wall Analyses):
    shear strain, ``H / V``; chute: ``sqrt(H / g)``), each measured in
    ``STEADY_SUB_BLOCKS`` = 10 sub-blocks (:func:`_monitor`): the plate's
    shear force F_x and normal force F_y averaged over every time step
-   (``System.record``), and the top plate's height (shear cell) or the
-   grains' mean streamwise velocity (chute) averaged over 10 instants per
-   sub-block.  Measuring only reads the state.  Two consecutive blocks are
-   *stationary* (:func:`_is_steady`) when
+   (``System.record``), and the top plate's height and the grains'
+   streamwise momentum (shear cell) or the grains' mean streamwise velocity
+   (chute) averaged over 10 instants per sub-block.  Measuring only reads
+   the state.  Two consecutive blocks are *stationary* (:func:`_is_steady`)
+   when
 
    * for each quantity the difference of the two block means is at most
      ``max(floor, STEADY_SIGMAS * s)``, ``STEADY_SIGMAS`` = 2.5, where ``s``
@@ -46,20 +47,25 @@ Steps (seed: Simulation Setup, Wall Analyses):
    * shear cell: the **momentum balance**.  The grains' streamwise momentum
      P_x = sum m v_x changes only by the net streamwise force on them (top
      plate, force plate, fluid drag), so ``(mean P_x of the newer block -
-     mean P_x of the older) / block`` is the mean net force between the two
-     blocks [N] (quantity ``streamwise_imbalance``); in a steady flow the top
-     plate's pull equals the force plate's hold and it vanishes.  It passes
-     like the other quantities, with the forces' floor (``steady_tolerance``
-     of F_y).  A bed that must still gain momentum fails it while its forces
-     and height already look steady: it needs about rho Phi V^2 / (2 mu P)
-     blocks at full pull (~10 for an 8 d cell at 5 m/s, ~50 for the 10 d,
-     10 kPa cell of the mu(I) sweep at 18.5 m/s).  That 18.5 m/s cell passed
-     the other checks after 3 blocks at I = 0.14; with the momentum balance
-     it passes after 34, when the imbalance has fallen to ~0.1 F_x (0.7 F_x
-     over blocks 3-12).  The bed's momentum also wanders slowly in a steady
-     flow (8 d cell at I ~ 0.1: the block-to-block imbalance scatters by
-     4.6 % of F_x, three times its sub-block standard error), which is why
-     the floor is on F_y (~2.5 F_x) and not tighter.
+     mean P_x of the older) / (time between the blocks' centres)`` is that
+     force [N] averaged over the two blocks with a triangular weight peaking
+     where they meet (quantity ``streamwise_imbalance``); in a steady flow
+     the top plate's pull equals the force plate's hold and it vanishes.  It
+     passes like the other quantities, with the forces' floor
+     (``steady_tolerance`` of F_y), its standard error taken about each
+     block's own linear trend (a ramp of P_x is the signal, not noise).  A
+     bed that must still gain momentum fails it while its forces and height
+     already look steady.  It needs at least rho Phi V^2 / (2 mu P) blocks
+     (the pull is never the whole shear force): ~10 for an 8 d cell at
+     5 m/s, which fails for at least 14, and 18 for the 10 d, 10 kPa cell
+     of the mu(I) sweep at 18.5 m/s, which took ~50.  That cell passed
+     the other checks after 3 blocks at I = 0.14, while the net force on its
+     grains averaged 0.7 F_x over blocks 3-12; with the momentum balance it
+     passes after 34, when the imbalance has fallen to ~0.1 F_x.  The bed's
+     momentum also wanders slowly in a steady flow (8 d cell at I ~ 0.1: the
+     block-to-block imbalance scatters by 4.6 % of F_x, three times its
+     sub-block standard error), which is why the floor is on F_y (2.3-2.8
+     F_x there) and not tighter.
 
    Before the noise term, the test compared 20 instantaneous samples per
    block with the 5 % floors alone; an 8 d cell's plate force fluctuates by
@@ -155,18 +161,17 @@ def _monitor(scene, sim, info, duration):
     """Sub-block means over a block of the quantities the stationarity test watches.
 
     Returns an array (STEADY_SUB_BLOCKS, 3) for a chute and (STEADY_SUB_BLOCKS,
-    4) for a shear cell: the plate's shear force F_x and normal force F_y
+    5) for a shear cell: the plate's shear force F_x and normal force F_y
     (into the plate) [N], averaged over every time step with
     :meth:`System.record`; then, averaged over the sample instants, the top
     plate's height [m] (shear cell) or the grains' mean streamwise velocity
     [m/s] (chute); and for a shear cell the grains' streamwise momentum
-    divided by the block's duration [N], whose change between two blocks is
-    the mean net streamwise force on the grains between them (the momentum
-    balance, module doc).  Recording only reads the state: the block runs
-    the same steps as ``sim.run`` would (only the steps ending on a sample
-    instant are not fused with the next kick, which changes the last bits,
-    not the physics), and the same calls give the same bits for a given seed
-    and thread count.
+    sum m v_x [kg m/s] and the time [s], averaged over the same instants
+    (:func:`_is_steady` turns them into the momentum balance).  Recording
+    only reads the state: the block runs the same steps as ``sim.run`` would
+    (only the steps ending on a sample instant are not fused with the next
+    kick, which changes the last bits, not the physics), and the same calls
+    give the same bits for a given seed and thread count.
     """
     n_samples = STEADY_SUB_BLOCKS * STEADY_SUB_SAMPLES
     n_per = max(1, int(round(duration / sim.dt / n_samples)))
@@ -174,19 +179,37 @@ def _monitor(scene, sim, info, duration):
     mass = sim.masses[grains]
     shear = isinstance(scene, ShearCell)
     force, third = np.zeros((n_samples, 3)), np.zeros(n_samples)
-    momentum = np.zeros(n_samples)
+    momentum, time = np.zeros(n_samples), np.zeros(n_samples)
     for k in range(n_samples):
         rec = sim.record(1, n_per)
         force[k] = rec["mean"].sum(axis=1)[0]
         vx = sim.velocities[grains, 0]
         if shear:
             third[k] = rec["top"][0, 0]
-            momentum[k] = float(np.dot(mass, vx)) / duration
+            momentum[k] = float(np.dot(mass, vx))
+            time[k] = sim.time
         else:
             third[k] = vx.mean()
-    columns = [force[:, 0], -force[:, 1], third] + ([momentum] if shear else [])
+    columns = [force[:, 0], -force[:, 1], third] + ([momentum, time] if shear else [])
     rows = np.column_stack(columns)
     return rows.reshape(STEADY_SUB_BLOCKS, STEADY_SUB_SAMPLES, len(columns)).mean(axis=1)
+
+
+def _momentum_balance(prev, cur):
+    """Blocks with (momentum, time) columns -> blocks with the momentum over the
+    time between the blocks' centres [N] as the fourth quantity.
+
+    The difference of the two blocks' means of this column is then the net
+    streamwise force on the grains, averaged over the two blocks with a
+    triangular weight that peaks where they meet (module doc, step 2).  The
+    spacing is measured, so a pause between the blocks (the absorber's
+    resonance measurement) is accounted for.
+    """
+    spacing = float(cur[:, 4].mean() - prev[:, 4].mean())
+    if not spacing > 0:
+        raise ValueError("the newer stationarity block must come after the older one")
+    return (np.column_stack([prev[:, :3], prev[:, 3] / spacing]),
+            np.column_stack([cur[:, :3], cur[:, 3] / spacing]))
 
 
 def _lag1(*residuals):
@@ -212,11 +235,14 @@ def _steady_quantities(scene):
 def _is_steady(scene, prev, cur, tolerance, sigmas=STEADY_SIGMAS):
     """The stationarity test (module doc, step 2) on two consecutive blocks.
 
-    ``prev`` and ``cur`` are :func:`_monitor` sub-block means (m, 3) or (m, 4).  Returns
-    ``(steady, diagnostics)``; the diagnostics (SI units, per block) are what
-    ``simulate`` stores as ``steady_*`` attributes.
+    ``prev`` and ``cur`` are :func:`_monitor` sub-block means, (m, 3) for a
+    chute and (m, 5) for a shear cell.  Returns ``(steady, diagnostics)``;
+    the diagnostics (SI units, per block) are what ``simulate`` stores as
+    ``steady_*`` attributes.
     """
     prev, cur = np.asarray(prev, float), np.asarray(cur, float)
+    if cur.shape[1] == 5:
+        prev, cur = _momentum_balance(prev, cur)
     m, k = cur.shape
     force_scale = max(abs(float(cur[:, 1].mean())), 1e-300)
     if isinstance(scene, ShearCell):
@@ -230,11 +256,18 @@ def _is_steady(scene, prev, cur, tolerance, sigmas=STEADY_SIGMAS):
     floors = np.array(floors)
     diff = cur.mean(axis=0) - prev.mean(axis=0)
     stderr = np.zeros(k)
+    index = np.arange(m) - 0.5 * (m - 1)
     for j in range(k):
         ra, rc = prev[:, j] - prev[:, j].mean(), cur[:, j] - cur[:, j].mean()
+        dof = m - 1
+        if j == 3:
+            # a bed speeding up ramps its momentum: the ramp is the signal, not noise
+            ra = ra - index * np.dot(index, ra) / np.dot(index, index)
+            rc = rc - index * np.dot(index, rc) / np.dot(index, index)
+            dof = m - 2
         rho = _lag1(ra, rc)
         # the quieter block's scatter: a transient in either block does not widen the test
-        var = min(float(np.sum(ra * ra)), float(np.sum(rc * rc))) / (m - 1)
+        var = min(float(np.sum(ra * ra)), float(np.sum(rc * rc))) / dof
         stderr[j] = math.sqrt(2.0 * (1.0 + rho) / (1.0 - rho) * var / m)
     limit = np.maximum(floors, sigmas * stderr)
     # the current block's own linear trend of the height (chute: velocity), per block
@@ -707,7 +740,8 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
         Blocks sheared before a passed stationarity test may end the run-up,
         1 (default) to ``max_blocks``.  The test compares block means within
         their noise, and its momentum balance holds a start-up only while the
-        net force on the grains exceeds ~5 % of F_y: a 10 d polydisperse cell
+        net force on the grains exceeds max(5 % of F_y, 2.5 standard
+        errors): a 10 d polydisperse cell
         at 18.5 m/s passes after 34 blocks (after 3 without the momentum
         balance, at I = 0.14) and reaches I = 0.31 after 60
         (``tests/test_rheology.py``, the mu(I) sweep).  Set it for fast flows

@@ -141,13 +141,17 @@ def test_steady_attrs_record_what_the_test_saw(small_run):
 
 
 def _blocks(rng, n, sd, mean=(1.5, 3.7, -0.01, 40.0), m=STEADY_SUB_BLOCKS):
-    """n pairs of synthetic blocks of sub-block means (F_x, F_y [N], height [m],
-    grains' streamwise momentum over the block's duration [N])."""
-    return np.asarray(mean) + rng.normal(size=(n, 2, m, 4)) * np.asarray(sd)
+    """n pairs of synthetic blocks of sub-block means as :func:`_monitor` gives
+    them for a shear cell: F_x, F_y [N], height [m], the grains' streamwise
+    momentum [kg m/s] and the time [s], blocks of 1 s (so the momentum's
+    change is the net force in N)."""
+    blocks = np.asarray(mean) + rng.normal(size=(n, 2, m, 4)) * np.asarray(sd)
+    time = (np.arange(2 * m).reshape(2, m) + 0.5) / m
+    return np.concatenate([blocks, np.broadcast_to(time[None, :, :, None], (n, 2, m, 1))], axis=-1)
 
 
 #: sub-block scatter of an 8 d cell at I ~ 0.15 (measured): 6 % and 13 % of F_y,
-#: 0.05 d, and 1 % of F_y for the momentum (2 % of F_x at I ~ 0.1)
+#: 0.05 d, and 1 % of F_y for the momentum (2.5 % of F_x at I ~ 0.1)
 _CELL_NOISE = (0.06 * 3.7, 0.13 * 3.7, 0.05 * 0.005, 0.01 * 3.7)
 
 
@@ -173,7 +177,7 @@ def test_stationarity_test_rejects_resolved_changes():
     quiet = (0.01, 0.01, 0.002 * d, 0.01)
     prev, cur = _blocks(rng, 1, quiet)[0]
     assert _is_steady(cell, prev, cur, 0.05)[0]
-    shifted = cur + np.array([0.5, 0.0, 0.0, 0.0])  # F_x up by 13 % of F_y, ~100 standard errors
+    shifted = cur + np.array([0.5, 0.0, 0.0, 0.0, 0.0])  # F_x up by 13 % of F_y, ~100 standard errors
     steady, seen = _is_steady(cell, prev, shifted, 0.05)
     assert not steady and abs(seen["difference"][0]) > seen["limit"][0]
     creep = cur.copy()
@@ -186,42 +190,69 @@ def test_stationarity_test_rejects_resolved_changes():
 
 
 def test_momentum_balance_rejects_a_bed_still_speeding_up():
-    """Forces, height and trend steady, but the grains' momentum grew between
-    the blocks by 15 % of F_y per block: a net streamwise force, so not steady
-    (the floor is 5 % of F_y)."""
+    """Forces, height and trend steady, but the grains' momentum grows: by a
+    step of 15 % of F_y per block between the blocks, or as a steady ramp of
+    that rate within both (whose scatter the standard error must not take for
+    noise).  A net streamwise force, so not steady; the floor is 5 % of F_y,
+    and the force is the momentum's change over the time between the blocks'
+    centres (here 1 s; a pause between the blocks is divided out)."""
     cell = shear_cell(size=(8, 8), height=10)
     prev, cur = _blocks(np.random.default_rng(3), 1, (0.01, 0.01, 1e-5, 0.01))[0]
     assert _is_steady(cell, prev, cur, 0.05)[0]
-    steady, seen = _is_steady(cell, prev, cur + np.array([0.0, 0.0, 0.0, 0.15 * 3.7]), 0.05)
-    assert not steady
-    assert seen["difference"][3] == pytest.approx(0.15 * 3.7, rel=0.05)
-    over = np.abs(seen["difference"]) > seen["limit"]
-    assert over.tolist() == [False, False, False, True]
-    assert seen["limit"][3] == pytest.approx(0.05 * cur[:, 1].mean())
+    pull = 0.15 * 3.7
+    step = cur.copy()
+    step[:, 3] += pull
+    ramp_prev, ramp_cur = prev.copy(), cur.copy()
+    ramp_prev[:, 3] += pull * prev[:, 4]
+    ramp_cur[:, 3] += pull * cur[:, 4]
+    for older, newer in ((prev, step), (ramp_prev, ramp_cur)):
+        steady, seen = _is_steady(cell, older, newer, 0.05)
+        assert not steady
+        assert seen["difference"][3] == pytest.approx(pull, rel=0.05)
+        over = np.abs(seen["difference"]) > seen["limit"]
+        assert over.tolist() == [False, False, False, True]
+        assert seen["limit"][3] == pytest.approx(0.05 * cur[:, 1].mean())
+    # the same momentum gained over twice the time is half the force
+    later = step.copy()
+    later[:, 4] += 1.0
+    assert _is_steady(cell, prev, later, 0.05)[1]["difference"][3] == pytest.approx(pull / 2, rel=0.05)
 
 
-def test_fast_start_up_fails_the_momentum_balance():
-    """The streamwise momentum the monitor reads is the net force on the grains:
-    over 400 steps its change is minus the time integral of the contact forces
-    on both plates (velocity Verlet's trapezoid, to round-off; gravity has no x
-    part here).  An 8 d x 8 d x 10 d cell started at 5 m/s takes ~10 strain
-    units to bring its bed up to speed (rho Phi V^2 / (2 mu P) ~ 10 blocks):
-    the forces and the height look steady after a few, but the top plate
-    still pulls harder than the force plate holds (measured: 0.4-1.8 F_x for
-    blocks 2-10), so four blocks are not steady, and the warning says why."""
+def test_fast_start_up_fails_the_momentum_balance(monkeypatch):
+    """An 8 d x 8 d x 10 d cell started at 5 m/s needs at least
+    rho Phi V^2 / (2 mu P) ~ 10 strain units to bring its bed up to speed.
+    Over its first 8 blocks every comparison fails the momentum balance (the
+    top plate pulls 0.4-1.8 F_x harder than the force plate holds, measured),
+    while in some of them the forces, the height and its trend pass: there
+    only the momentum balance holds the run-up.  The momentum the monitor
+    reads changes by the net force on the grains: over 400 steps by minus the
+    time integral of the contact forces on both plates (velocity Verlet's
+    trapezoid, to round-off; gravity has no x part here)."""
+    import basalseis.simulation
     from basalseis.simulation import prepare
 
+    seen = []
+    steady_test = basalseis.simulation._is_steady
+
+    def watched(*args, **kwargs):
+        result = steady_test(*args, **kwargs)
+        seen.append(result[1])
+        return result
+
+    monkeypatch.setattr(basalseis.simulation, "_is_steady", watched)
     cell = shear_cell(size=(8, 8), height=10, wall_velocity=5.0, seed=1, dt_factor=10)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SmallDomainWarning)
         with pytest.warns(SteadyStateWarning, match="streamwise_imbalance changed by"):
-            sim, info = prepare(cell, max_blocks=4)
-    assert info["steady"] == 0
-    diff, limit = info["steady_test"]["steady_difference"], info["steady_test"]["steady_limit"]
-    assert diff[3] > limit[3] > 0
+            sim, info = prepare(cell, max_blocks=8)
+    assert info["steady"] == 0 and len(seen) == 7
+    for s in seen:
+        assert s["difference"][3] > s["limit"][3] > 0
+    only_momentum = [bool(np.all(np.abs(s["difference"][:3]) <= s["limit"][:3])
+                          and abs(s["trend"]) <= s["trend_limit"]) for s in seen]
+    assert any(only_momentum)
     # the momentum bookkeeping: Delta P_x = -int (F_top + F_plate) dt
     grains, mass = info["grains"], sim.masses[info["grains"]]
-    before = float(np.dot(mass, sim.velocities[grains, 0]))
     rec = sim.record(1, 1)
     first = rec["inst"].sum(axis=1)[0, 0] + rec["top"][0, 2]
     p0 = float(np.dot(mass, sim.velocities[grains, 0]))
@@ -230,7 +261,7 @@ def test_fast_start_up_fails_the_momentum_balance():
     p1 = float(np.dot(mass, sim.velocities[grains, 0]))
     forces = np.concatenate([[first], on_plates])
     impulse = -sim.dt * float(np.sum(0.5 * (forces[1:] + forces[:-1])))
-    assert p1 - p0 == pytest.approx(impulse, rel=1e-9, abs=1e-12 * abs(before))
+    assert p1 - p0 == pytest.approx(impulse, rel=1e-9, abs=1e-12 * abs(p0))
     assert abs(p1 - p0) > 1e-3 * abs(p0)  # the bed is still being pulled along
 
 
