@@ -9,6 +9,7 @@ seed's device against crystallised states.  Run:
 
     NUMBA_NUM_THREADS=1 python benchmarks/small_cell_compaction.py --detached 0.1 [--velocity 2.0] [--units 30]
     NUMBA_NUM_THREADS=1 python benchmarks/small_cell_compaction.py --size 16 --height 20 --velocity 4.0
+    NUMBA_NUM_THREADS=1 python benchmarks/small_cell_compaction.py --relief 0.8   # the seed's roughness
 
 (``--size`` and ``--height`` in diameters; V = 4 m/s at 20 d gives the same global
 shear rate as 2 m/s at 10 d.)
@@ -34,10 +35,11 @@ def main():
     parser.add_argument("--size", type=int, default=8, help="cell size along x and z [d]")
     parser.add_argument("--height", type=float, default=10.0, help="bed height [d]")
     parser.add_argument("--seed", type=int, default=3)
+    parser.add_argument("--relief", type=float, default=0.5, help="plate_relief of the force plate [d]")
     args = parser.parse_args()
     warnings.simplefilter("ignore", SmallDomainWarning)
     cell = shear_cell(size=(args.size, args.size), height=args.height, wall_velocity=args.velocity,
-                      seed=args.seed, detached_fraction=args.detached)
+                      seed=args.seed, detached_fraction=args.detached, plate_relief=args.relief)
     start = time.time()
     sim, info = prepare(cell, max_blocks=3)
     unit = cell.height * cell.diameter / args.velocity
@@ -45,7 +47,7 @@ def main():
     height = np.array([sim.record(20, n_per)["top"][:, 0].mean() for _ in range(args.units)])
     height /= cell.diameter
     print(f"{args.size} d x {args.size} d x {args.height:g} d, seed {args.seed}, "
-          f"detached_fraction {args.detached}, V {args.velocity} m/s: steady {info['steady']} after "
+          f"detached_fraction {args.detached}, plate_relief {args.relief}, V {args.velocity} m/s: steady {info['steady']} after "
           f"{info['blocks']} blocks; top plate moved {height[-2:].mean() - height[:2].mean():+.3f} d "
           f"over {args.units} strain units ({time.time() - start:.0f} s wall)")
     print("height per strain unit [d]:", np.round(height - height[0], 3))

@@ -114,7 +114,11 @@ def test_top_plate_does_not_drift(small_run):
     chaotic trajectory: over three engine changes of 2026-12-13 (the same
     physics, other round-off) it measured 0.025 d, then 0.10 d, then passed
     again.  The compaction above is the cause, so this stays a known failure
-    until the small cells stop compacting."""
+    until the small cells stop compacting.  On a plate of the seed's roughness
+    (``plate_relief=0.8``) they do: the plate moved -0.04 and -0.01 d over 30
+    strain units against -0.54 and -0.57 d on this one (README,
+    ``benchmarks/small_cell_compaction.py --relief``), and this test passed
+    with the default set to 0.8; the default waits on the regime table."""
     cell, ds, _ = small_run
     assert abs(_plate_trend(ds)) < 0.05 * cell.diameter
 

@@ -629,7 +629,10 @@ class RayleighGreen(Green):
             |G|^2 = K f^p exp(-c f^q), p = 1 + 5 xi, q = 1 + xi - eta: it is the
             regularised incomplete gamma function P((p + 1)/q, c F^q). Without
             attenuation (q0 = inf, or q <= 0) the energy is unbounded, some of
-            it arrives arbitrarily early, and 0.0 is returned.
+            it arrives arbitrarily early, and 0.0 is returned. So it is for
+            xi <= -0.4: then p + 1 <= 0, the energy diverges at low
+            frequencies and no fraction of it is defined; the fast high
+            frequencies (xi < 0) arrive early, and 0.0 is the safe bound.
 
         Notes
         -----
@@ -648,7 +651,7 @@ class RayleighGreen(Green):
         p = 1.0 + 5.0 * self.xi
         q = 1.0 + self.xi - self.eta
         c = 2.0 * np.pi * r * (1.0 + self.xi) / (self.v0 * self.q0 * self.f0 ** (self.xi - self.eta))
-        if not (q > 0 and c > 0):
+        if not (q > 0 and c > 0 and p + 1.0 > 0):
             return 0.0
         fraction = ARRIVAL_ENERGY_FRACTION if self.xi > 0 else 1.0 - ARRIVAL_ENERGY_FRACTION
         f_edge = (scipy.special.gammaincinv((p + 1.0) / q, fraction) / c) ** (1.0 / q)
