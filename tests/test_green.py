@@ -172,8 +172,9 @@ def test_rayleigh_first_arrival_energy_fraction():
     assert RayleighGreen(1000.0, xi=0.0).first_arrival() == pytest.approx(1000.0 / 1295.0, rel=1e-15)
     assert RayleighGreen(1000.0, q0=np.inf).first_arrival() == 0.0
     # xi <= -0.4: |G|^2 ~ f^(1 + 5 xi) holds unbounded energy at low frequencies, no
-    # fraction of it is defined, and the safe bound 0 comes back (it raised or gave inf)
-    for xi in (-0.4, -0.5, -0.9):
+    # fraction of it is defined, and the bound 0 comes back (it raised or gave inf); just
+    # above -0.4 the edge frequency underflows to 0 Hz and the same bound is returned
+    for xi in (-0.4, -0.4 + 1e-12, -0.5, -0.9):
         assert RayleighGreen(1000.0, xi=xi).first_arrival() == 0.0
     early = RayleighGreen(1000.0, xi=-0.3).first_arrival()
     assert 0.0 < early < 1000.0 / 1295.0  # fast high frequencies arrive before r / v0

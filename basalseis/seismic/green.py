@@ -630,9 +630,11 @@ class RayleighGreen(Green):
             regularised incomplete gamma function P((p + 1)/q, c F^q). Without
             attenuation (q0 = inf, or q <= 0) the energy is unbounded, some of
             it arrives arbitrarily early, and 0.0 is returned. So it is for
-            xi <= -0.4: then p + 1 <= 0, the energy diverges at low
-            frequencies and no fraction of it is defined; the fast high
-            frequencies (xi < 0) arrive early, and 0.0 is the safe bound.
+            xi <= -0.4 (p + 1 <= 0, whatever eta): the energy diverges at low
+            frequencies and no fraction of it is defined.  Just above -0.4
+            the fraction's edge frequency falls towards 0 Hz and its arrival
+            grows without bound; where it is not finite, 0.0 is returned
+            too.  0.0 is a lower bound by convention, not a limit.
 
         Notes
         -----
@@ -654,8 +656,12 @@ class RayleighGreen(Green):
         if not (q > 0 and c > 0 and p + 1.0 > 0):
             return 0.0
         fraction = ARRIVAL_ENERGY_FRACTION if self.xi > 0 else 1.0 - ARRIVAL_ENERGY_FRACTION
-        f_edge = (scipy.special.gammaincinv((p + 1.0) / q, fraction) / c) ** (1.0 / q)
-        return float(r / self.group_velocity(f_edge)[0])
+        with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+            f_edge = (scipy.special.gammaincinv((p + 1.0) / q, fraction) / c) ** (1.0 / q)
+            if not (np.isfinite(f_edge) and f_edge > 0):
+                return 0.0
+            arrival = float(r / self.group_velocity(f_edge)[0])
+        return arrival if np.isfinite(arrival) else 0.0
 
     def __repr__(self):
         return (f"RayleighGreen(distance={self.distance!r}, v0={self.v0!r}, xi={self.xi!r}, q0={self.q0!r}, "
