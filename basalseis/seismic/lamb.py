@@ -1,0 +1,582 @@
+"""Lamb's problem: the exact response of a homogeneous elastic half-space to a
+point force on its surface (P, S and Rayleigh waves), :class:`LambGreen`.
+
+It lives here, beside :mod:`basalseis.seismic.green`, which re-exports it and
+holds the base class, the other Green's functions and the references ([5]
+Johnson 1974, [6] Kausel 2013 for this module).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.optimize
+import scipy.special
+
+from .green import Green, RayleighGreen, _dtft, _frequency, _motion, _number
+
+# Lamb's problem: Gauss-Legendre nodes per slowness segment, nodes per time
+# cell (and per piece of a cell split at an arrival), the span of the sampled
+# response and of its analytic radial tail (both in Rayleigh travel times).
+_LAMB_NODES = 64
+_CELL_NODES = 4
+_SPLIT_NODES = 8
+_LAMB_WINDOW = 4
+_LAMB_TAIL = 64
+_LAMB_TAIL_TERMS = 8
+_LAMB_MAX_CELLS = 2 ** 19
+_LAMB_MAX_TAIL = 2 ** 21
+
+
+# --------------------------------------------------------------------------
+# Lamb's problem: the exact half-space response
+# --------------------------------------------------------------------------
+def _legendre_sin2(n):
+    """Gauss-Legendre nodes on [0, pi/2] for the map u = lo + (hi - lo) sin^2(theta).
+
+    The map makes square-root behaviour at either end of an interval smooth,
+    so the rule converges fast for the slowness integrands of Lamb's problem.
+    """
+    x, w = np.polynomial.legendre.leggauss(n)
+    theta = (x + 1.0) * np.pi / 4.0
+    return np.sin(theta) ** 2, np.cos(theta) ** 2, 2.0 * np.sin(theta) * np.cos(theta) * w * np.pi / 4.0
+
+
+class _HalfSpace:
+    """Surface-to-surface step responses of Lamb's problem (Cagniard-de Hoop).
+
+    All quantities use slownesses: a = 1/vp, b = 1/vs, gamma = 1/c_R, and the
+    reduced time T = t / r (s/m). For a step (Heaviside) point force on the
+    surface of the half-space, the surface displacement at distance r is an
+    integral over u = (horizontal slowness)^2 from a^2 to T^2 with the Abel
+    kernel 1 / sqrt(T^2 - u) (de Hoop's form of Cagniard's method; Johnson 1974,
+    Kausel 2013):
+
+        vertical force, Z:  -b^2/(2 pi^2 mu r) int Im F(u) du / sqrt(T^2 - u)
+        vertical force, R:   T/(2 pi^2 mu r)   int Im E(u) du / sqrt(T^2 - u)
+        radial force,  R:   1/(2 pi^2 mu r)   int Im[(T^2/u)(X - Y) + Y] ...
+        transverse,    T:   1/(2 pi^2 mu r)   int Im[(T^2/u)(Y - X) + X] ...
+
+    with eta_a = sqrt(a^2 - u), eta_b = sqrt(b^2 - u) taken at u + i0,
+    D = (b^2 - 2u)^2 + 4 u eta_a eta_b (the Rayleigh function), F = eta_a / D,
+    E = ((b^2 - 2u) - 2 eta_a eta_b) / D, X = b^2 eta_b / D and Y = 1 / eta_b.
+    D vanishes at u = gamma^2: Im F and Im X have a principal-value pole
+    there, integrated in closed form (``_pt``); Im E has a delta function
+    instead. The Y terms integrate in closed form. The regular rest is done by
+    Gauss-Legendre quadrature on [a^2, b^2] and [b^2, T^2].
+
+    For the transfer function, each response is split into a singular part
+    with a closed-form Fourier transform (the Rayleigh-wave singularity at
+    T = gamma, and the SH jump at T = b) and an analytic remainder, which is
+    sampled (``remainders``).
+    """
+
+    def __init__(self, vp, vs, density, distance):
+        self.vp, self.vs, self.density, self.r = vp, vs, density, distance
+        self.mu = density * vs ** 2
+        self.nu = (vp ** 2 - 2.0 * vs ** 2) / (2.0 * (vp ** 2 - vs ** 2))
+        a2, b2 = 1.0 / vp ** 2, 1.0 / vs ** 2
+        self.a2, self.b2 = a2, b2
+        self.ta, self.tb = 1.0 / vp, 1.0 / vs  # reduced arrival times of P and S, s/m
+
+        def rayleigh(u):
+            return (b2 - 2.0 * u) ** 2 - 4.0 * u * math.sqrt(u - a2) * math.sqrt(u - b2)
+
+        # D > 0 just above b^2 and ~ 2u(a^2 - b^2) < 0 for large u; c_R > 0.87 vs for nu >= 0.
+        g2 = scipy.optimize.brentq(rayleigh, b2 * (1.0 + 1e-12), 2.0 * b2, xtol=1e-16 * b2, rtol=1e-15)
+        self.g2 = g2
+        self.gamma = math.sqrt(g2)
+        sa, sb = math.sqrt(g2 - a2), math.sqrt(g2 - b2)
+        d_rayleigh = -4.0 * (b2 - 2.0 * g2) - 4.0 * sa * sb - 2.0 * g2 * (sb / sa + sa / sb)  # dD/du < 0
+        self.pole_f = -sa / d_rayleigh             # Im F ~ pole_f / (u - gamma^2)
+        self.pole_x = -b2 * sb / d_rayleigh        # Im X ~ pole_x / (u - gamma^2)
+        numerator_e = b2 - 2.0 * g2 + 2.0 * sa * sb
+        self.delta_e = -math.pi * numerator_e / d_rayleigh  # Im E contains delta_e * delta(u - gamma^2)
+        c = 1.0 / (2.0 * math.pi ** 2 * self.mu * distance)
+        self.c = c
+        # Coefficients of the singular parts (m/N); see _singular_steps.
+        self.k_z = math.pi * c * b2 * self.pole_f
+        self.k_r = c * self.delta_e
+        self.k_1 = -math.pi * c * self.pole_x
+        self.k_2 = -math.pi * c * self.pole_x
+        self.k_sh = math.pi * c
+        self.ellipticity = (2.0 * g2 - b2) / (2.0 * self.gamma * sa)
+        # Far field of k_z times the Z transform below: Z = +i C H0^(2)(k_R r), C = (pi r k_z / 2) omega.
+        # Tsai's amplitude N k_R/(8 rho c_R^2) sqrt(2/(pi k_R r)) equals it for N = 4 pi rho r k_z c_R^3.
+        self.rayleigh_n = 4.0 * math.pi * density * distance * self.k_z / self.gamma ** 3
+        static = 1.0 / (2.0 * math.pi * self.mu * distance)
+        self.static = {
+            "vz": -(1.0 - self.nu) * static,               # Boussinesq, Z up
+            "vr": -(1.0 - 2.0 * self.nu) * static / 2.0,    # Boussinesq, towards the load
+            "hr": static,                                   # Cerruti, along the force
+            "tt": (1.0 - self.nu) * static,                 # Cerruti, across the force
+        }
+        self._u_lo, self._u_hi, self._u_w = _legendre_sin2(_LAMB_NODES)
+        self._cache = {}
+
+    # -- slowness integrals ------------------------------------------------
+    def _segment(self, lo, hi, top):
+        """Nodes u and weights for int_lo^hi g(u) du / sqrt(top - u), shapes (n, M)."""
+        lo = np.asarray(lo, dtype=np.float64)[:, None]
+        hi = np.asarray(hi, dtype=np.float64)[:, None]
+        top = np.asarray(top, dtype=np.float64)[:, None]
+        span = hi - lo
+        u = lo + span * self._u_lo
+        weight = span * self._u_w / np.sqrt((top - hi) + span * self._u_hi)
+        return u, weight
+
+    def _pt(self, t):
+        """P(T) + pi / sqrt(gamma^2 - T^2) for T < gamma, P(T) after: analytic in T.
+
+        P(T) = PV int_{a^2}^{T^2} du / ((u - gamma^2) sqrt(T^2 - u)), the pole part.
+        """
+        t2 = t * t
+        d = self.g2 - t2
+        v = t2 - self.a2
+        out = np.empty_like(t)
+        before = v <= 0.0
+        out[before] = np.pi / np.sqrt(d[before])
+        after = ~before
+        z = d[after] / v[after]
+        phi = np.empty_like(z)
+        small = np.abs(z) < 1e-4
+        zs = z[small]
+        phi[small] = 1.0 - zs / 3.0 + zs ** 2 / 5.0 - zs ** 3 / 7.0
+        pos = (z > 0) & ~small
+        phi[pos] = np.arctan(np.sqrt(z[pos])) / np.sqrt(z[pos])
+        neg = (z < 0) & ~small
+        phi[neg] = np.arctanh(np.sqrt(-z[neg])) / np.sqrt(-z[neg])
+        out[after] = 2.0 / np.sqrt(v[after]) * phi
+        return out
+
+    def _kernels_lower(self, u):
+        """Im F, Im E, Im X on a^2 <= u <= b^2 (complex Rayleigh function)."""
+        eta_a = -1j * np.sqrt(u - self.a2)
+        eta_b = np.sqrt(np.maximum(self.b2 - u, 0.0)) + 0j
+        d = (self.b2 - 2.0 * u) ** 2 + 4.0 * u * eta_a * eta_b
+        return (eta_a / d).imag, (((self.b2 - 2.0 * u) - 2.0 * eta_a * eta_b) / d).imag, (self.b2 * eta_b / d).imag
+
+    def _kernels_upper(self, u):
+        """Im F, Im X on u > b^2 (real Rayleigh function; Im E is zero there)."""
+        sa = np.sqrt(u - self.a2)
+        sb = np.sqrt(u - self.b2)
+        d = (self.b2 - 2.0 * u) ** 2 - 4.0 * u * sa * sb
+        return -sa / d, -self.b2 * sb / d
+
+    def remainders(self, t):
+        """Analytic remainders of the four step responses, m/N, shape (4, n).
+
+        Rows: Z per downward force, R per downward force, R per radial force,
+        T per transverse force, each minus its singular part (see
+        ``_singular_steps``), at reduced times ``t`` (s/m, >= 0).
+        """
+        t = np.asarray(t, dtype=np.float64)
+        t2 = t * t
+        q = np.zeros((4, t.size))
+        live = t > self.ta
+        if np.any(live):
+            tl, tl2 = t[live], t2[live]
+            g2 = self.g2
+            # [a^2, min(T^2, b^2)]: complex kernels
+            u, w = self._segment(np.full(tl.size, self.a2), np.minimum(tl2, self.b2), tl2)
+            im_f, im_e, im_x = self._kernels_lower(u)
+            ratio = tl2[:, None] / u
+            wide = tl2[:, None] / g2
+            pole = 1.0 / (u - g2)
+            q[0, live] = np.sum(w * (im_f - self.pole_f * pole), axis=1)
+            q[1, live] = np.sum(w * im_e, axis=1)
+            q[2, live] = np.sum(w * (ratio * im_x - self.pole_x * wide * pole), axis=1)
+            q[3, live] = np.sum(w * ((1.0 - ratio) * im_x - self.pole_x * (1.0 - wide) * pole), axis=1)
+            # [b^2, T^2]: real kernels
+            upper = tl2 > self.b2
+            if np.any(upper):
+                tu2 = tl2[upper]
+                u, w = self._segment(np.full(tu2.size, self.b2), tu2, tu2)
+                im_f, im_x = self._kernels_upper(u)
+                ratio = tu2[:, None] / u
+                wide = tu2[:, None] / g2
+                pole = 1.0 / (u - g2)
+                idx = np.flatnonzero(live)[upper]
+                q[0, idx] += np.sum(w * (im_f - self.pole_f * pole), axis=1)
+                q[2, idx] += np.sum(w * (ratio * im_x - self.pole_x * wide * pole), axis=1)
+                q[3, idx] += np.sum(w * ((1.0 - ratio) * im_x - self.pole_x * (1.0 - wide) * pole), axis=1)
+        pt = self._pt(t)
+        after_s = t > self.tb
+        ramp = np.where(after_s, np.pi * (t / self.tb - 1.0), 0.0)
+        c, b2, g2 = self.c, self.b2, self.g2
+        out = np.empty((4, t.size))
+        out[0] = -c * b2 * (q[0] + self.pole_f * pt - np.pi * self.pole_f / self.gamma)
+        out[1] = c * t * q[1]
+        out[2] = c * (q[2] + self.pole_x * (t2 / g2) * pt - ramp)
+        out[3] = c * (q[3] + self.pole_x * ((g2 - t2) / g2) * pt - np.pi * self.pole_x / self.gamma + ramp)
+        return out
+
+    def _singular_steps(self, t):
+        """Singular parts of the four step responses, m/N, shape (4, n).
+
+        Z: k_z [1(T<gamma) / sqrt(gamma^2 - T^2) - 1/gamma];
+        R (vertical force): k_r 1(T>gamma) T / sqrt(T^2 - gamma^2);
+        R (radial force): k_1 1(T<gamma) (T/gamma)^2 / sqrt(gamma^2 - T^2);
+        T: k_2 [1(T<gamma) sqrt(gamma^2 - T^2) - gamma] / gamma^2 + k_sh 1(T > b).
+        """
+        t = np.asarray(t, dtype=np.float64)
+        g2, gamma = self.g2, self.gamma
+        before = t < gamma
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv_before = np.where(before, 1.0 / np.sqrt(np.where(before, g2 - t * t, 1.0)), 0.0)
+            inv_after = np.where(~before, 1.0 / np.sqrt(np.where(~before, t * t - g2, 1.0)), 0.0)
+        root = np.where(before, np.sqrt(np.abs(g2 - t * t)), 0.0)
+        out = np.empty((4, t.size))
+        out[0] = self.k_z * (inv_before - 1.0 / gamma)
+        out[1] = self.k_r * t * inv_after
+        out[2] = self.k_1 * (t * t / g2) * inv_before
+        out[3] = self.k_2 * (root - gamma) / g2 + self.k_sh * (t > self.tb)
+        return out
+
+    def steps(self, t):
+        """The four exact step responses (m/N) at reduced times ``t`` (s/m), shape (4, n)."""
+        t = np.asarray(t, dtype=np.float64)
+        out = self.remainders(t) + self._singular_steps(t)
+        out[:, t <= self.ta] = 0.0  # nothing before the P wave (the parts cancel there)
+        return out
+
+    def _singular_transfers(self, omega):
+        """Fourier transforms (times i omega) of the singular parts, m/N, shape (4, n).
+
+        Closed forms (x = omega tau_R, tau_R = gamma r; H_n Struve functions):
+        int_0^tau e^{-i w t} / sqrt(tau^2 - t^2) dt = (pi/2)(J0(x) - i H0(x)),
+        int_tau^inf e^{-i w t} / sqrt(t^2 - tau^2) dt = -(i pi/2) H0^(2)(x),
+        and their moments in t (Abramowitz & Stegun 9.1.20-24, 12.1.7).
+        """
+        r, gamma = self.r, self.gamma
+        x = omega * gamma * r
+        jh0 = scipy.special.j0(x) - 1j * scipy.special.struve(0, x)
+        jh1 = scipy.special.j1(x) - 1j * scipy.special.struve(1, x)
+        half = 1j * omega * r * np.pi / 2.0
+        out = np.empty((4, omega.size), dtype=np.complex128)
+        out[0] = self.k_z * (half * jh0 - 1.0 / gamma)
+        out[1] = self.k_r * (-0.5j * np.pi * x * scipy.special.hankel2(1, x))
+        out[2] = self.k_1 * half * (jh0 - jh1 / x)
+        out[3] = self.k_2 * (half * jh1 / x - 1.0 / gamma) + self.k_sh * np.exp(-1j * omega * self.tb * r)
+        return out
+
+    # -- sampled remainder -------------------------------------------------
+    def _cell_averages(self, edges):
+        """Averages of the remainders over the cells [edges[n], edges[n+1]], shape (4, n)."""
+        lo, hi = edges[:-1], edges[1:]
+        x, w = np.polynomial.legendre.leggauss(_CELL_NODES)
+        s_lo, s_hi, s_w = _legendre_sin2(_SPLIT_NODES)
+        nodes, weights, cells = [], [], []
+        split = np.zeros(lo.size, dtype=bool)
+        for kink in (self.ta, self.tb):
+            split |= (lo < kink) & (hi > kink)
+        plain = np.flatnonzero(~split)
+        half = 0.5 * (hi[plain] - lo[plain])
+        nodes.append((0.5 * (lo[plain] + hi[plain]))[:, None] + half[:, None] * x)
+        weights.append(half[:, None] * w / (2.0 * half[:, None]))
+        cells.append(np.repeat(plain, x.size))
+        for n in np.flatnonzero(split):
+            points = sorted({lo[n], hi[n], *(k for k in (self.ta, self.tb) if lo[n] < k < hi[n])})
+            for p0, p1 in zip(points[:-1], points[1:]):
+                nodes.append((p0 + (p1 - p0) * s_lo)[None, :])
+                weights.append(((p1 - p0) * s_w / (hi[n] - lo[n]))[None, :])
+                cells.append(np.full(s_lo.size, n))
+        nodes = np.concatenate([a.ravel() for a in nodes])
+        weights = np.concatenate([a.ravel() for a in weights])
+        cells = np.concatenate(cells)
+        out = np.zeros((4, lo.size))
+        block = 8192
+        for start in range(0, nodes.size, block):
+            sl = slice(start, start + block)
+            values = self.remainders(nodes[sl]) * weights[sl]
+            for row in range(4):
+                out[row] += np.bincount(cells[sl], weights=values[row], minlength=lo.size)
+        return out
+
+    def _radial_tail(self, edges):
+        """Cell averages of the vertical-force R remainder beyond the window, from its 1/T^2 series.
+
+        For T > b, T int_{a^2}^{b^2} Im E du / sqrt(T^2 - u) = sum_k c_k m_k T^(-2k),
+        c_k = binom(2k, k) / 4^k, m_k = int Im E u^k du.
+        """
+        lo_, hi_, w_ = _legendre_sin2(_LAMB_NODES)
+        u = self.a2 + (self.b2 - self.a2) * lo_
+        weight = (self.b2 - self.a2) * w_
+        im_e = self._kernels_lower(u)[1]
+        lo, hi = edges[:-1], edges[1:]
+        total = np.zeros(lo.size)
+        for k in range(_LAMB_TAIL_TERMS):
+            moment = np.sum(weight * im_e * u ** k)
+            coeff = math.comb(2 * k, k) / 4.0 ** k * moment
+            if k == 0:
+                total += coeff
+            else:
+                total += coeff * (hi ** (1 - 2 * k) - lo ** (1 - 2 * k)) / ((1 - 2 * k) * (hi - lo))
+        return self.c * total
+
+    def sampled(self, cells_per_rayleigh):
+        """Discrete impulse responses of the remainders (m/N per sample) on a uniform grid.
+
+        The grid has ``cells_per_rayleigh`` cells per Rayleigh travel time. The
+        sequence h_n = A_n - A_(n-1) (A_n: the remainder's average over cell n,
+        A_-1 = 0) is the exact discrete system from a force held constant over
+        each cell to the cell-averaged displacement; its DTFT equals the
+        continuous transfer times sinc^2(f dt) up to aliasing. The last entry
+        carries the step from the final cell to the static value.
+
+        Returns
+        -------
+        dt : float
+            Sample interval, s.
+        sequences : list of numpy.ndarray
+            Four 1-D arrays (Z, R per vertical force; R per radial force;
+            T per transverse force).
+        """
+        key = int(cells_per_rayleigh)
+        if key in self._cache:
+            return self._cache[key]
+        dT = self.gamma / key
+        n_window = _LAMB_WINDOW * key
+        averages = self._cell_averages(np.arange(n_window + 1) * dT)
+        finals = np.array([
+            self.static["vz"] + self.k_z / self.gamma,
+            self.static["vr"] - self.k_r,
+            self.static["hr"],
+            self.static["tt"] + self.k_2 / self.gamma - self.k_sh,
+        ])
+        sequences = []
+        for row in range(4):
+            a = averages[row]
+            n_tail = min(_LAMB_TAIL * key, _LAMB_MAX_TAIL)
+            if row == 1 and n_tail > n_window:
+                a = np.concatenate([a, self._radial_tail(np.arange(n_window, n_tail + 1) * dT)])
+            sequences.append(np.diff(np.concatenate([[0.0], a, [finals[row]]])))
+        result = (dT * self.r, sequences)
+        self._cache[key] = result
+        return result
+
+
+class LambGreen(Green):
+    r"""Exact response of a homogeneous elastic half-space (Lamb's problem).
+
+    The surface displacement at distance r from a point force on the surface
+    of a homogeneous, isotropic, elastic half-space: P, S and Rayleigh waves
+    and the near field, for any Poisson ratio 0 <= nu < 1/2. Used to fix the
+    polarity and the N of :class:`RayleighGreen`, and for stations close to
+    the flow.
+
+    Parameters
+    ----------
+    distance : float
+        Source-station distance r, m, > 0.
+    vp, vs : float
+        P- and S-wave speeds, m/s, with vp >= sqrt(2) vs (Poisson ratio >= 0).
+    density : float
+        Density of the ground, kg/m^3.
+    azimuth : float
+        Station azimuth, degrees from +x towards +z.
+    oversampling : float
+        The body-wave remainder (below) is sampled at ``2 * oversampling``
+        times the highest frequency asked of :meth:`transfer`, >= 2 (8).
+
+    Notes
+    -----
+    **Method.** The step (Heaviside) responses are computed exactly by de
+    Hoop's form of Cagniard's method [5]_: each is a finite integral over the
+    squared horizontal slowness, with the Rayleigh pole taken in closed form
+    (see ``_HalfSpace``). Four responses exist: Z and R per downward force
+    (Pekeris 1955 [3]_ for nu = 1/4), and R per radial and T per transverse
+    horizontal force (Chao 1960 [4]_). The Z response to a horizontal force is
+    by reciprocity the R response to a vertical force [7]_. As t -> infinity
+    they reach the static solutions of Boussinesq and Cerruti.
+
+    **Transfer function.** ``transfer`` is the Fourier transform of the
+    impulse response (the time derivative of the step response). Each step
+    response is split into a singular part -- the inverse-square-root
+    Rayleigh singularity at t_R = r/c_R and the SH jump at t_S -- whose
+    transform is known in closed form (Bessel, Struve and Hankel functions),
+    and an analytic remainder. The remainder is averaged over cells of a
+    uniform grid at ``2 * oversampling * f_max`` (at least 16 cells per
+    t_R), spanning 4 t_R (64 t_R, or 2**21 cells, for the slowly settling
+    R response to a vertical force, from its 1/t^2 series), and
+    differenced; the DTFT of that sequence is divided by its sinc^2 droop.
+    What is left beyond the span is added as one final step to the static
+    value. The remaining error is aliasing of the remainder, below 1e-4 of
+    the response at the default oversampling. No taper is applied. At
+    f = 0 the transfer is set to 0 (the static load radiates nothing); as
+    f -> 0 it tends to the static Boussinesq/Cerruti values.
+
+    **Signs.** Z is up, R away from the source. A downward step of force lifts
+    the surface: the P wave arrives with upward motion, the Rayleigh wave is
+    preceded by an upward heave that is singular at t_R, after which the
+    ground sits at the (downward) static value. In the far field the Z
+    response to a downward force is +i C H_0^(2)(k_R r) with C > 0, the phase
+    :class:`RayleighGreen` uses.
+
+    References
+    ----------
+    .. [3] Pekeris, C. L. (1955). The seismic surface pulse. *PNAS*, 41,
+       469-480.
+    .. [4] Chao, C. C. (1960). *Journal of Applied Mechanics*, 27, 559-567.
+    .. [5] Johnson, L. R. (1974). Green's function for Lamb's problem.
+       *Geophys. J. R. astr. Soc.*, 37, 99-131.
+    .. [6] Kausel, E. (2013). Lamb's problem at its simplest. *Proc. R. Soc.
+       A*, 469, 20120462.
+    .. [7] Aki, K., & Richards, P. G. (2002). *Quantitative Seismology*,
+       section 2.3.
+    """
+
+    def __init__(self, distance, vp, vs, density, *, azimuth=0.0, oversampling=8.0):
+        self.distance = _number(distance, "distance", "m", minimum=0.0)
+        self.vs = _number(vs, "vs", "m/s", minimum=0.0)
+        self.vp = _number(vp, "vp", "m/s", minimum=0.0)
+        if self.vp < math.sqrt(2.0) * self.vs * (1.0 - 1e-12):
+            raise ValueError(f"vp must be >= sqrt(2) vs = {math.sqrt(2.0) * self.vs:g} m/s (Poisson ratio >= 0, "
+                             f"the range LambGreen supports); got vp = {self.vp:g} m/s")
+        self.density = _number(density, "density", "kg/m^3", minimum=0.0)
+        self.azimuth = _number(azimuth, "azimuth", "degrees")
+        self.oversampling = _number(oversampling, "oversampling", "(dimensionless)", minimum=2.0, strict=False)
+        self._space = _HalfSpace(self.vp, self.vs, self.density, self.distance)
+
+    @property
+    def poisson_ratio(self):
+        """Poisson ratio nu = (vp^2 - 2 vs^2) / (2 (vp^2 - vs^2)), dimensionless."""
+        return self._space.nu
+
+    @property
+    def rayleigh_velocity(self):
+        """Rayleigh-wave speed c_R, m/s (0.9194 vs for nu = 1/4)."""
+        return 1.0 / self._space.gamma
+
+    @property
+    def rayleigh_ellipticity(self):
+        """H/V amplitude ratio of the Rayleigh wave, (2 k^2 - ks^2) / (2 k nu_p); 0.68125 for nu = 1/4."""
+        return self._space.ellipticity
+
+    @property
+    def rayleigh_n(self):
+        r"""Tsai's N that makes :class:`RayleighGreen` equal this half-space's Rayleigh wave.
+
+        The Rayleigh-pole residue of the exact solution gives, in the far
+        field, Z per downward force :math:`i C H_0^{(2)}(k_R r)` with
+        :math:`C = k_R \nu_p k_s^2 / (2\mu |\partial_k R(k_R)|)`,
+        :math:`\nu_p = \sqrt{k_R^2 - k_p^2}` and
+        :math:`R(k) = (2k^2 - k_s^2)^2 - 4k^2\nu_p\nu_s`. Tsai's amplitude
+        :math:`N k/(8\rho c_R^2)\sqrt{2/(\pi k r)}` matches it for
+        :math:`N = 8\rho c_R^2 C/k_R = 4 (c_R/v_s)^2 \nu_p k_s^2/|\partial_k R|`,
+        which is frequency independent: 0.6204 for nu = 1/4.
+        """
+        return self._space.rayleigh_n
+
+    def rayleigh_equivalent(self, **overrides):
+        """The :class:`RayleighGreen` of this half-space's Rayleigh wave.
+
+        Non-dispersive (xi = 0) at c_R, no attenuation (q0 = inf), with
+        ``n_vertical`` = :attr:`rayleigh_n`, ``ellipticity`` =
+        :attr:`rayleigh_ellipticity` and the ground density; keywords override.
+        """
+        kwargs = dict(v0=self.rayleigh_velocity, xi=0.0, q0=np.inf, ground_density=self.density,
+                      n_vertical=self.rayleigh_n, ellipticity=self.rayleigh_ellipticity, azimuth=self.azimuth)
+        kwargs.update(overrides)
+        return RayleighGreen(self.distance, **kwargs)
+
+    def arrival_times(self):
+        """Arrival times of the P, S and Rayleigh waves, s: r/vp, r/vs, r/c_R (a dict)."""
+        r = self.distance
+        return {"P": r / self.vp, "S": r / self.vs, "Rayleigh": r / self.rayleigh_velocity}
+
+    def first_arrival(self):
+        """Arrival time of the P wave, r / vp, s: the response is exactly zero before it."""
+        return self.distance / self.vp
+
+    def last_arrival(self, max_frequency, min_frequency=None, derivative=0):
+        """Four times the Rayleigh arrival, 4 r / c_R, s (see :meth:`Green.last_arrival`).
+
+        After the Rayleigh pulse the step response relaxes to its static
+        value: at once for a vertical force seen on Z and a radial one on R
+        (Pekeris' exact result), and slowly, about as (t c_R / r)^-2, for the
+        cross terms (radial force on Z, vertical force on R). Of their static
+        offset, 16-27 % remains at 2 r / c_R, 3-6 % at 4 r / c_R and 1-2 %
+        at 6 r / c_R (measured with :meth:`step_response` for Poisson ratios
+        0.25 and 0.40), whatever the band. The impulse response's energy after
+        4 r / c_R, band-limited to 125 Hz as :func:`response_end` does it, is
+        below 1e-8 of its total. (:func:`response_end` would give the same
+        bound, at the cost of evaluating the Lamb transfer on a long grid.)
+
+        Parameters and returns as :meth:`Green.last_arrival`.
+        """
+        _number(max_frequency, "max_frequency", "Hz", minimum=0.0)
+        return 4.0 * self.distance / self.rayleigh_velocity
+
+    def step_response(self, time, motion="Z"):
+        """Exact displacement per unit step of force, m/N, shape (3, n_time).
+
+        Parameters
+        ----------
+        time : array_like
+            Times after the force is switched on, s.
+        motion : {"Z", "R", "T"}
+            Station channel (Z up, R away from the source, T transverse).
+
+        Returns
+        -------
+        numpy.ndarray
+            Float64, shape (3, n_time): row c is the displacement (m) per
+            newton of a force component c (rows as in :meth:`transfer`) that
+            steps from 0 to 1 N at t = 0. Zero before the P arrival; infinite
+            at the Rayleigh arrival t_R for Z (from below) and R (from above).
+        """
+        motion = _motion(motion)
+        t = np.atleast_1d(np.asarray(time, dtype=np.float64))
+        if t.ndim != 1 or not np.all(np.isfinite(t)):
+            raise ValueError("time must be a finite scalar or 1-D array in s")
+        steps = self._space.steps(np.maximum(t, 0.0) / self.distance)
+        steps[:, t <= 0] = 0.0
+        vz, vr, hr, tt = steps
+        return self._rows(motion, vz, vr, vr, hr, tt)
+
+    def transfer(self, frequency, motion="Z"):
+        """Complex displacement transfer function, m/N, shape (3, n_freq).
+
+        Row c is the displacement in channel ``motion`` ("Z" up, "R" radial
+        away from the source, "T" transverse) per unit plate-force component c
+        (0 ``force_x``, 1 ``force_y`` positive into the ground, 2 ``force_z``),
+        in numpy's Fourier convention (see the module docstring): the Fourier
+        transform of the exact impulse response. Zero at f = 0.
+
+        Parameters
+        ----------
+        frequency : array_like
+            Frequencies, Hz, >= 0.
+        motion : {"Z", "R", "T"}
+            Station channel.
+
+        Returns
+        -------
+        numpy.ndarray
+            Complex128, shape (3, n_freq), m/N.
+        """
+        f = _frequency(frequency)
+        motion = _motion(motion)
+        parts = np.zeros((4, f.size), dtype=np.complex128)
+        positive = f > 0
+        if np.any(positive):
+            fp = f[positive]
+            space = self._space
+            tau = space.gamma * self.distance
+            wanted = 2.0 * self.oversampling * fp.max() * tau
+            cells = 2 ** max(4, math.ceil(math.log2(wanted)))
+            if cells * _LAMB_WINDOW > _LAMB_MAX_CELLS:
+                raise ValueError(f"frequency: {fp.max():g} Hz at {self.distance:g} m needs {cells * _LAMB_WINDOW} "
+                                 f"time cells (limit {_LAMB_MAX_CELLS}); lower the frequency range or use "
+                                 f"RayleighGreen for distant stations")
+            dt, sequences = space.sampled(cells)
+            droop = np.sinc(fp * dt) ** 2
+            sampled = np.stack([_dtft(h, dt, fp) for h in sequences]) / droop
+            parts[:, positive] = space._singular_transfers(2.0 * np.pi * fp) + sampled
+        vz, vr, hr, tt = parts
+        return self._rows(motion, vz, vr, vr, hr, tt)
+
+    def __repr__(self):
+        return (f"LambGreen(distance={self.distance!r}, vp={self.vp!r}, vs={self.vs!r}, density={self.density!r}, "
+                f"azimuth={self.azimuth!r})")
