@@ -499,6 +499,39 @@ def test_quick_sweep_files_of_the_shipped_table_and_their_holdouts_are_disjoint(
     assert not in_table & set().union(*(ids[name] for name in held))
 
 
+def test_rough_sweep_files_are_the_shipped_ones_on_the_seed_roughness():
+    """scenes/sweeps/*_rough*.toml (the regime table on plate_relief 0.8, README) hold
+    the shipped quick sweeps' scenes and settings with only the plate and the store
+    changed (the chutes add angles up to 24 degrees), so the two tables compare."""
+    import dataclasses
+    from pathlib import Path
+
+    folder = Path(__file__).resolve().parent.parent / "scenes" / "sweeps"
+    pairs = [(name, name.replace("_holdout", "_rough_holdout") if name.endswith("_holdout.toml")
+              else name.replace(".toml", "_rough.toml"))
+             for name in ("regime_table_quick.toml", "regime_table_quick_05mm.toml",
+                          "regime_table_quick_chute.toml", "regime_table_quick_qs.toml",
+                          "regime_table_quick_05mm_qs.toml", "regime_table_quick_holdout.toml",
+                          "regime_table_quick_05mm_holdout.toml", "regime_table_quick_chute_holdout.toml",
+                          "regime_table_quick_qs_holdout.toml")]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", scenes.SmallDomainWarning)
+        for smooth_name, rough_name in pairs:
+            smooth = basalseis.sweep.read_sweep(folder / smooth_name)
+            rough = basalseis.sweep.read_sweep(folder / rough_name)
+            assert Path(rough.pop("store")).name == rough_name.removesuffix(".toml")
+            assert Path(smooth.pop("store")).name == smooth_name.removesuffix(".toml")
+            a, b = smooth.pop("scenes"), rough.pop("scenes")
+            assert smooth == rough, rough_name
+            assert all(c.plate_relief == 0.5 for c in a) and all(c.plate_relief == 0.8 for c in b)
+            moved = [dataclasses.replace(c, plate_relief=0.8) for c in a]
+            assert all(c in b for c in moved), rough_name
+            if rough_name == "regime_table_quick_chute_rough.toml":
+                assert len(b) == 11 and max(c.angle for c in b) == 24.0
+            else:
+                assert len(b) == len(a)
+
+
 def test_phase_space_figure_draws_the_table_and_the_estimate(table):
     lam, fmean = seed_metrics(run(3e-2, 7))
     est = basalseis.infer_regime(lam, fmean, diameter=0.005, table=table)
