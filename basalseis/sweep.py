@@ -31,6 +31,7 @@ system).  Because a LocalCluster starts worker processes, a script that calls
       <run id>.nc                          a finished run: simulate()'s netCDF record
       <run id>.partial.nc                  a run being recorded, or killed while it was
       <run id>.partial.nc.checkpoint.npz   its checkpoint (simulate's, beside its out)
+      <run id>.lock                        empty; held while an attempt records the run
 
 A run id reads ``shear_cell-v2-p2000-s0-3f9a0c1b7e``: the kind, wall velocity
 [m/s] and pressure [Pa] (a chute: ``a`` and its angle [degrees]) and seed,
@@ -63,7 +64,17 @@ would only happen again) is not retried.  Runs that still fail are marked
 ``"failed"`` with their error in the manifest; by default :func:`sweep` then
 raises :class:`SweepError` after every other run has finished.
 
-Not guarded: two sweeps writing to the same store at the same time.
+**Two sweeps on one store.** An attempt holds an exclusive lock on
+``<id>.lock`` (``fcntl.flock``) while it records the run, so a second sweep
+started on the same store, or a duplicate task, waits for it and then finds
+the run finished ("skipped") instead of writing the same partial file: two
+builds launched by mistake on one store once clobbered each other's partial
+files (the damaged-file branch above deleted a live run's file).  The lock
+goes with the process that holds it, so a killed attempt never blocks the
+next.  Where ``fcntl`` is missing (Windows), or on a shared file system
+without working locks, this guard is absent and one store must have one
+sweep at a time.  The manifest is rewritten by each sweep; the run files
+remain the truth (``plan`` reads them).
 """
 import contextlib
 import copy
@@ -321,12 +332,37 @@ def _execute(scene, final, duration, sample_rate, options):
     after a SimulationError), ``wall_time`` [s], ``steady``, ``mu_w``,
     ``samples`` and the warnings raised, as ``(category, message)``.
     """
-    from .simulation import simulate
-
     final = Path(final)
     if final.exists():
         return {"status": "skipped", "warnings": []}
     rid = final.name[:-len(".nc")]
+    with _run_lock(final.parent / f"{rid}.lock"):
+        if final.exists():  # another attempt finished it while this one waited
+            return {"status": "skipped", "warnings": []}
+        return _record(scene, final, rid, duration, sample_rate, options)
+
+
+@contextlib.contextmanager
+def _run_lock(path):
+    """Hold an exclusive ``flock`` on ``path`` (created if missing) for the block;
+    waits while another process holds it.  No lock where ``fcntl`` is missing."""
+    try:
+        import fcntl
+    except ImportError:  # Windows: unguarded (module doc)
+        yield
+        return
+    with open(path, "a") as handle:
+        fcntl.flock(handle.fileno(), fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle.fileno(), fcntl.LOCK_UN)
+
+
+def _record(scene, final, rid, duration, sample_rate, options):
+    """The body of :func:`_execute`, under the run's lock."""
+    from .simulation import simulate
+
     _, partial, checkpoint = _paths(final.parent, rid)
     resumed = checkpoint.exists()
     start = time.perf_counter()

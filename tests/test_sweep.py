@@ -247,6 +247,41 @@ class _FakeSimulate:
         return ds
 
 
+def test_a_second_attempt_on_a_run_waits_for_the_first(tmp_path):
+    """Two sweeps on one store: while one attempt holds the run's lock (here this
+    test, as another process would), a second waits and writes nothing; when the
+    first has finished the run, the second reports it skipped.  Once the lock is
+    free and no record exists, an attempt records the run."""
+    import fcntl
+
+    scene = _cell(0)
+    rid = sweeps.run_id(scene, **RECORD)
+    store = tmp_path / "store"
+    store.mkdir()
+    final = store / (rid + ".nc")
+    options = {"max_blocks": 1}
+    result = {}
+
+    def attempt():
+        result.update(sweeps._execute(scene, os.fspath(final), RECORD["duration"],
+                                      RECORD["sample_rate"], options))
+
+    with open(store / (rid + ".lock"), "a") as held:
+        fcntl.flock(held.fileno(), fcntl.LOCK_EX)
+        waiting = threading.Thread(target=attempt)
+        waiting.start()
+        time.sleep(1.0)
+        assert waiting.is_alive() and _leftovers(store) == []
+        final.write_bytes(b"")  # the first attempt's finished record
+        fcntl.flock(held.fileno(), fcntl.LOCK_UN)
+    waiting.join(timeout=30)
+    assert not waiting.is_alive() and result["status"] == "skipped"
+    final.unlink()
+    attempt()
+    assert result["status"] == "ran" and _finished(store) == [rid + ".nc"]
+    assert _leftovers(store) == []
+
+
 def test_failed_runs_are_reported_and_rerun(tmp_path, inprocess, monkeypatch):
     fake = _FakeSimulate(blow_up={1})
     monkeypatch.setattr(simulation, "simulate", fake)
