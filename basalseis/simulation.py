@@ -100,6 +100,8 @@ Steps (seed: Simulation Setup, Wall Analyses):
    (``out + ".checkpoint.npz"``) after every chunk.  ``resume=True``
    continues a killed run from its last checkpoint and gives the same
    record, bit for bit on the same thread count, as an uninterrupted run.
+   Steps 1-2 are not checkpointed: a run killed before its first chunk
+   starts again from the beginning.
 5. **Rheology, on request.** With ``rheology=True`` (or coarse-graining
    settings), the recording stops every ``rheology_interval`` at a sample
    instant and :func:`basalseis.rheology.snapshot` coarse-grains the state
