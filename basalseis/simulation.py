@@ -100,8 +100,11 @@ Steps (seed: Simulation Setup, Wall Analyses):
    (``out + ".checkpoint.npz"``) after every chunk.  ``resume=True``
    continues a killed run from its last checkpoint and gives the same
    record, bit for bit on the same thread count, as an uninterrupted run.
-   Steps 1-2 are not checkpointed: a run killed before its first chunk
-   starts again from the beginning.
+   Steps 1-2 have their own checkpoint (``out + ".runup.npz"``, written
+   after the set-up and then at a sub-block's end at most every
+   ``RUNUP_CHECKPOINT_INTERVAL`` = 60 s of wall-clock time; see
+   :func:`prepare`), so a run killed during its run-up resumes there, to
+   the same bits, and loses at most a minute and a tenth of a block.
 5. **Rheology, on request.** With ``rheology=True`` (or coarse-graining
    settings), the recording stops every ``rheology_interval`` at a sample
    instant and :func:`basalseis.rheology.snapshot` coarse-grains the state
@@ -114,7 +117,9 @@ Steps (seed: Simulation Setup, Wall Analyses):
 import math
 import numbers
 import os
+import time
 import warnings
+import zipfile
 
 import numpy as np
 import xarray as xr
@@ -159,7 +164,7 @@ HEIGHT_TOLERANCE = 0.01
 _STEADY_MAX_RHO = 0.5
 
 
-def _monitor(scene, sim, info, duration):
+def _monitor(scene, sim, info, duration, partial=None, save=None):
     """Sub-block means over a block of the quantities the stationarity test watches.
 
     Returns an array (STEADY_SUB_BLOCKS, 3) for a chute and (STEADY_SUB_BLOCKS,
@@ -174,25 +179,37 @@ def _monitor(scene, sim, info, duration):
     (only the steps ending on a sample instant are not fused with the next
     kick, which changes the last bits, not the physics), and the same calls
     give the same bits for a given seed and thread count.
+
+    ``partial`` (a dict of the block's samples so far, from an earlier call
+    that was interrupted: ``k`` samples taken and the arrays ``force``,
+    ``third``, ``momentum``, ``time``) continues that block; ``save(partial)``
+    is called at the end of every sub-block with what has been taken so far
+    (the run-up checkpoint, :func:`prepare`).
     """
     n_samples = STEADY_SUB_BLOCKS * STEADY_SUB_SAMPLES
     n_per = max(1, int(round(duration / sim.dt / n_samples)))
     grains = info["grains"]
-    mass = sim.masses[grains]
     shear = isinstance(scene, ShearCell)
-    force, third = np.zeros((n_samples, 3)), np.zeros(n_samples)
-    momentum, time = np.zeros(n_samples), np.zeros(n_samples)
-    for k in range(n_samples):
+    mass = sim.masses[grains] if shear else None
+    if partial is None:
+        partial = {"k": 0, "force": np.zeros((n_samples, 3)), "third": np.zeros(n_samples),
+                   "momentum": np.zeros(n_samples), "time": np.zeros(n_samples)}
+    force, third = partial["force"], partial["third"]
+    momentum, instants = partial["momentum"], partial["time"]
+    for k in range(int(partial["k"]), n_samples):
         rec = sim.record(1, n_per)
         force[k] = rec["mean"].sum(axis=1)[0]
         vx = sim.velocities[grains, 0]
         if shear:
             third[k] = rec["top"][0, 0]
             momentum[k] = float(np.dot(mass, vx))
-            time[k] = sim.time
+            instants[k] = sim.time
         else:
             third[k] = vx.mean()
-    columns = [force[:, 0], -force[:, 1], third] + ([momentum, time] if shear else [])
+        partial["k"] = k + 1
+        if save is not None and (k + 1) % STEADY_SUB_SAMPLES == 0:
+            save(partial)
+    columns = [force[:, 0], -force[:, 1], third] + ([momentum, instants] if shear else [])
     rows = np.column_stack(columns)
     return rows.reshape(STEADY_SUB_BLOCKS, STEADY_SUB_SAMPLES, len(columns)).mean(axis=1)
 
@@ -366,11 +383,119 @@ def plate_resonance(scene, sim, mass):
     return float(peak), float(power[k] / np.median(power[band])), sim.time - start
 
 
-def prepare(scene, progress=False, steady_tolerance=0.05, max_blocks=20, min_blocks=1):
+#: Wall-clock time between run-up checkpoints [s] (:func:`prepare`); one is
+#: written at the first sub-block end after this much time has passed.
+RUNUP_CHECKPOINT_INTERVAL = 60.0
+
+_RUNUP_INFO = ("plate_mass", "plate_damping", "plate_resonance_prominence")
+
+
+def _rebuild(scene):
+    """A system built as :func:`prepare` builds it, for a saved state to be loaded into."""
+    sim, info = build(scene)
+    if isinstance(scene, ShearCell):
+        add_top_plate(scene, sim, info)
+        if scene.fluid is not None:
+            sim.set_fluid(scene.fluid)  # its arrays come from the state
+    return sim, info
+
+
+class _RunUpCheckpoint:
+    """The run-up's checkpoint file: the state and how far steps 1-2 have got.
+
+    Written atomically (a temporary file renamed over the old one) at most
+    every ``interval`` seconds of wall-clock time, at the end of a sub-block
+    of a stationarity block, and once when the set-up (step 1) is done.  It
+    holds :meth:`System.get_state` plus ``_runup_*`` arrays: the blocks
+    finished, the last finished block's sub-block means, whether the
+    absorber is tuned, the current block's samples so far, the plate's mass,
+    damper and resonance prominence, and the block length and particle
+    count, which must match on loading.
+    """
+
+    def __init__(self, path, interval):
+        self.path = os.fspath(path)
+        self.interval = float(interval)
+        self.last = None
+
+    def save(self, sim, info, run, partial, force=False):
+        now = time.monotonic()
+        if not force and self.last is not None and now - self.last < self.interval:
+            return
+        state = sim.get_state()
+        prev = run["prev"]
+        state.update({
+            "_runup_blocks": np.array(run["blocks"]),
+            "_runup_block": np.array(run["block"]),
+            "_runup_tuned": np.array(run["tuned"]),
+            "_runup_prev": np.zeros((0, 0)) if prev is None else np.asarray(prev),
+            "_runup_info": np.array([info.get(k, np.nan) for k in _RUNUP_INFO]),
+            "_runup_n_particles": np.array(sim.n_particles),
+        })
+        if partial is not None:
+            state["_runup_k"] = np.array(partial["k"])
+            for key in ("force", "third", "momentum", "time"):
+                state["_runup_" + key] = partial[key]
+        tmp = self.path + ".tmp.npz"
+        np.savez(tmp, **state)
+        os.replace(tmp, self.path)
+        self.last = now
+
+    def load(self, scene):
+        """``(sim, info, run, partial)`` from the file, or None when there is none."""
+        if not os.path.exists(self.path):
+            return None
+        try:
+            with np.load(self.path, allow_pickle=False) as stored:
+                saved = dict(stored)
+            saved["_runup_n_particles"], saved["_runup_block"]  # noqa: B018 (present?)
+        except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
+            warnings.warn(f"run-up checkpoint {self.path} is unreadable ({exc}); starting the "
+                          f"run-up again", RuntimeWarning, stacklevel=4)
+            return None
+        sim, info = _rebuild(scene)
+        if int(saved["_runup_n_particles"]) != sim.n_particles:
+            raise ValueError(f"run-up checkpoint {self.path}: {int(saved['_runup_n_particles'])} "
+                             f"particles, the scene builds {sim.n_particles}; it belongs to "
+                             f"another scene (delete it to start again)")
+        sim.set_state({k: v for k, v in saved.items() if not k.startswith("_runup_")})
+        block = _block_duration(scene, sim)
+        if not math.isclose(float(saved["_runup_block"]), block, rel_tol=1e-12):
+            raise ValueError(f"run-up checkpoint {self.path}: blocks of "
+                             f"{float(saved['_runup_block']):.6g} s, the scene's are "
+                             f"{block:.6g} s; it belongs to another scene (delete it to start "
+                             f"again)")
+        for key, value in zip(_RUNUP_INFO, saved["_runup_info"]):
+            if math.isfinite(value):
+                info[key] = float(value)
+        prev = saved["_runup_prev"]
+        run = {"blocks": int(saved["_runup_blocks"]), "block": block,
+               "tuned": bool(saved["_runup_tuned"]), "prev": prev if prev.size else None}
+        partial = None
+        if "_runup_k" in saved:
+            partial = {"k": int(saved["_runup_k"])}
+            for key in ("force", "third", "momentum", "time"):
+                partial[key] = np.array(saved["_runup_" + key])
+        return sim, info, run, partial
+
+
+def prepare(scene, progress=False, steady_tolerance=0.05, max_blocks=20, min_blocks=1,
+            checkpoint=None, resume=False, checkpoint_interval=None):
     """Build a scene and bring it to a steady state (steps 1-2 of the module doc).
 
     ``min_blocks`` blocks are sheared before a passed stationarity test may end
     the preparation (see :func:`simulate`).
+
+    With ``checkpoint`` (a file name), the run-up's state is saved there as it
+    goes: once the set-up is done, then at the end of a sub-block whenever
+    ``checkpoint_interval`` seconds of wall-clock time [s, >= 0; default
+    ``RUNUP_CHECKPOINT_INTERVAL`` = 60 s] have passed since the last save.  ``resume=True`` continues from that file if it
+    exists, giving the same state, bit for bit on the same thread count, as
+    a run-up that was never interrupted (the file only holds what the run-up
+    has computed; what it decides next is computed again from it).  A
+    killed run-up then loses at most ``checkpoint_interval`` plus one
+    sub-block (a tenth of a block) of work.  The file is left in place;
+    :func:`simulate` deletes it once the record has its own checkpoint.
 
     Returns
     -------
@@ -379,49 +504,81 @@ def prepare(scene, progress=False, steady_tolerance=0.05, max_blocks=20, min_blo
         diagnostics (``steady``, ``blocks``, ``block_duration``,
         ``prepare_time``, and ``steady_test``: the ``steady_*`` attributes).
     """
-    sim, info = build(scene)
-    _settle(scene, sim, info)
-    if isinstance(scene, ShearCell):
-        top = add_top_plate(scene, sim, info)
-        mass = len(top) * scene.material.mass
-        damping = scene.plate_damping * 2.0 * math.sqrt(plate_stiffness(scene) * mass)
-        sim.set_top_plate(top, velocity_x=scene.wall_velocity, pressure=scene.pressure,
-                          mass=mass, damping=damping, damping_time=plate_damping_time(scene, mass))
-        info["plate_mass"], info["plate_damping"] = mass, damping
-        if scene.fluid is not None:
-            # packed dry, flooded now: the fluid covers every grain and both plates
-            sim.set_fluid(scene.fluid)
+    if checkpoint_interval is None:
+        checkpoint_interval = RUNUP_CHECKPOINT_INTERVAL
+    if isinstance(checkpoint_interval, bool) or not isinstance(checkpoint_interval, numbers.Real) \
+            or not (math.isfinite(checkpoint_interval) and checkpoint_interval >= 0):
+        raise ValueError(f"checkpoint_interval must be a finite time >= 0 s, got "
+                         f"{checkpoint_interval!r}")
+    if resume and checkpoint is None:
+        raise ValueError("resume=True needs checkpoint (the run-up's file to continue)")
+    saver = None if checkpoint is None else _RunUpCheckpoint(checkpoint, checkpoint_interval)
+    loaded = saver.load(scene) if resume else None
+    shear = isinstance(scene, ShearCell)
+    if loaded is not None:
+        sim, info, run, partial = loaded
     else:
-        tilt = math.radians(scene.destabilise_angle)
-        sim.gravity = (9.81 * math.sin(tilt), -9.81 * math.cos(tilt), 0.0)
-        sim.run(duration=_block_duration(scene, sim))
-        theta = math.radians(scene.angle)
-        sim.gravity = (9.81 * math.sin(theta), -9.81 * math.cos(theta), 0.0)
-    block = _block_duration(scene, sim)
+        sim, info = build(scene)
+        _settle(scene, sim, info)
+        if shear:
+            top = add_top_plate(scene, sim, info)
+            mass = len(top) * scene.material.mass
+            damping = scene.plate_damping * 2.0 * math.sqrt(plate_stiffness(scene) * mass)
+            sim.set_top_plate(top, velocity_x=scene.wall_velocity, pressure=scene.pressure,
+                              mass=mass, damping=damping,
+                              damping_time=plate_damping_time(scene, mass))
+            info["plate_mass"], info["plate_damping"] = mass, damping
+            if scene.fluid is not None:
+                # packed dry, flooded now: the fluid covers every grain and both plates
+                sim.set_fluid(scene.fluid)
+        else:
+            tilt = math.radians(scene.destabilise_angle)
+            sim.gravity = (9.81 * math.sin(tilt), -9.81 * math.cos(tilt), 0.0)
+            sim.run(duration=_block_duration(scene, sim))
+            theta = math.radians(scene.angle)
+            sim.gravity = (9.81 * math.sin(theta), -9.81 * math.cos(theta), 0.0)
+        run = {"blocks": 0, "block": _block_duration(scene, sim), "tuned": False, "prev": None}
+        partial = None
+        if saver is not None:
+            saver.save(sim, info, run, None, force=True)
+    block = run["block"]
     bar = _progress(max_blocks * block, "steady state", progress)
-    prev = _monitor(scene, sim, info, block)
-    if isinstance(scene, ShearCell) and scene.plate_absorber > 0:
-        # the plate has landed: measure its ringing on the bed and damp it.  The first
-        # stationarity comparison then spans this change; it compares means, which the
-        # absorber (no static load) leaves alone.
-        frequency, prominence, _ = plate_resonance(scene, sim, info["plate_mass"])
-        sim.set_top_plate_absorber(*tune_absorber(modal_mass(scene, info), frequency,
-                                                  scene.plate_absorber))
-        info["plate_resonance_prominence"] = prominence
-    steady, blocks, seen = False, 1, None
     if bar is not None:
-        bar.update(block)
-    while blocks < max_blocks:
-        cur = _monitor(scene, sim, info, block)
-        blocks += 1
+        done = run["blocks"] + (0 if partial is None else partial["k"] / (
+            STEADY_SUB_BLOCKS * STEADY_SUB_SAMPLES))
+        bar.update(min(done, max_blocks) * block)
+    save = None
+    if saver is not None:
+        def save(now):
+            saver.save(sim, info, run, now)
+    steady, seen, prev = False, None, run["prev"]
+    while True:
+        start = 0 if partial is None else partial["k"]
+        cur = _monitor(scene, sim, info, block, partial, save)
+        partial = None
+        run["blocks"] += 1
         if bar is not None:
-            bar.update(block)
-        steady, seen = _is_steady(scene, prev, cur, steady_tolerance)
-        if steady and blocks >= min_blocks:
+            bar.update(block * (1 - start / (STEADY_SUB_BLOCKS * STEADY_SUB_SAMPLES)))
+        if run["blocks"] == 1:
+            if shear and scene.plate_absorber > 0 and not run["tuned"]:
+                # the plate has landed: measure its ringing on the bed and damp it.  The
+                # first stationarity comparison then spans this change; it compares means,
+                # which the absorber (no static load) leaves alone.
+                frequency, prominence, _ = plate_resonance(scene, sim, info["plate_mass"])
+                sim.set_top_plate_absorber(*tune_absorber(modal_mass(scene, info), frequency,
+                                                          scene.plate_absorber))
+                info["plate_resonance_prominence"] = prominence
+            run["tuned"] = True
+        else:
+            steady, seen = _is_steady(scene, prev, cur, steady_tolerance)
+            if steady and run["blocks"] >= min_blocks:
+                break
+        if run["blocks"] >= max_blocks:
             break
-        prev = cur
+        prev = run["prev"] = cur
     if bar is not None:
         bar.close()
+    blocks = run["blocks"]
     if not steady:
         if seen is None:
             why = "a single block, nothing to compare"
@@ -714,11 +871,14 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
         Sampling rate of the force plate [Hz], > 0 (seed: 100 kHz).
     out : str or path, optional
         netCDF file the record is appended to as it is produced; a checkpoint
-        is kept beside it (``out + ".checkpoint.npz"``).
+        is kept beside it (``out + ".checkpoint.npz"``), and during the
+        run-up another (``out + ".runup.npz"``, see :func:`prepare`), deleted
+        once the record's first checkpoint is written.
     progress : bool
         Show tqdm progress bars (simulated time, ETA).
     resume : bool
-        Continue a killed run from the checkpoint beside ``out``.
+        Continue a killed run from the checkpoint beside ``out``: the
+        record's, or, if it was killed before its first chunk, the run-up's.
     sampling : {"instantaneous", "mean"}
         What ``force_x/y/z`` and ``force_tiles`` hold: the force at each
         sample instant (the seed's method, default) or its mean over each
@@ -803,6 +963,7 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
         chunk_duration = min(duration, max(duration / 20, 1000 / sample_rate))
     chunk = max(1, int(round(chunk_duration * sample_rate)))
     checkpoint = None if out is None else os.fspath(out) + ".checkpoint.npz"
+    runup = None if out is None else os.fspath(out) + ".runup.npz"
     cg = None
     if rheology is not False and rheology is not None:
         from .rheology import CoarseGraining
@@ -819,11 +980,7 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
 
     done = 0
     if resume and checkpoint and os.path.exists(checkpoint):
-        sim, info = build(scene)
-        if isinstance(scene, ShearCell):
-            add_top_plate(scene, sim, info)
-            if scene.fluid is not None:
-                sim.set_fluid(scene.fluid)  # its arrays come from the checkpoint
+        sim, info = _rebuild(scene)
         saved = np.load(checkpoint, allow_pickle=False)
         sim.set_state(saved)
         done = int(saved["_samples"])
@@ -835,7 +992,8 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
             info.pop("plate_damping")
     else:
         sim, info = prepare(scene, progress=progress, steady_tolerance=steady_tolerance,
-                            max_blocks=max_blocks, min_blocks=min_blocks)
+                            max_blocks=max_blocks, min_blocks=min_blocks, checkpoint=runup,
+                            resume=resume)
         sim.set_timestep(1.0 / (sample_rate * n_per))
     attrs = _attrs(scene, sim, info, sample_rate, n_per, sampling)
     layout = None
@@ -878,6 +1036,8 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
                 tmp = checkpoint + ".tmp.npz"
                 np.savez(tmp, **state)
                 os.replace(tmp, checkpoint)
+                if os.path.exists(runup):
+                    os.remove(runup)  # the record's checkpoint supersedes the run-up's
             if bar is not None:
                 bar.update(k / sample_rate)
     finally:

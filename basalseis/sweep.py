@@ -31,6 +31,7 @@ system).  Because a LocalCluster starts worker processes, a script that calls
       <run id>.nc                          a finished run: simulate()'s netCDF record
       <run id>.partial.nc                  a run being recorded, or killed while it was
       <run id>.partial.nc.checkpoint.npz   its checkpoint (simulate's, beside its out)
+      <run id>.partial.nc.runup.npz        the run-up's checkpoint, until the record has one
       <run id>.lock                        empty; held while an attempt records the run
 
 A run id reads ``shear_cell-v2-p2000-s0-3f9a0c1b7e``: the kind, wall velocity
@@ -51,9 +52,10 @@ sweep is one run.
 ``os.replace``) once its record is complete, so a finished file means a
 finished run.  Running a sweep again skips the finished runs, resumes the
 unfinished ones from their checkpoints (the same record, bit for bit on the
-same thread count, as an uninterrupted run) and starts the others; an
-unfinished run with no checkpoint yet, or whose file was damaged by the kill,
-starts again.
+same thread count, as an uninterrupted run), the record's or, for a run
+killed in its run-up, the run-up's, and starts the others; an unfinished
+run with no checkpoint yet, or whose file was damaged by the kill, starts
+again.
 
 **Failures.** A task that raises is tried again ``retries`` times
 (``Client.submit(retries=)``); a worker that dies (killed, out of memory, node
@@ -261,12 +263,17 @@ def _paths(store, rid):
     return final, partial, Path(os.fspath(partial) + ".checkpoint.npz")
 
 
+def _runup_path(partial):
+    """The run-up's checkpoint beside a partial record (simulate's, see basalseis.simulation)."""
+    return Path(os.fspath(partial) + ".runup.npz")
+
+
 def _state(store, rid):
     """``"finished"``, ``"partial"`` (a partial file or checkpoint) or ``"pending"``."""
     final, partial, checkpoint = _paths(store, rid)
     if final.exists():
         return "finished"
-    if partial.exists() or checkpoint.exists():
+    if partial.exists() or checkpoint.exists() or _runup_path(partial).exists():
         return "partial"
     return "pending"
 
@@ -364,7 +371,8 @@ def _record(scene, final, rid, duration, sample_rate, options):
     from .simulation import simulate
 
     _, partial, checkpoint = _paths(final.parent, rid)
-    resumed = checkpoint.exists()
+    runup = _runup_path(partial)
+    resumed = checkpoint.exists() or runup.exists()
     start = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -378,6 +386,7 @@ def _record(scene, final, rid, duration, sample_rate, options):
                 # the partial file was damaged when its run was killed: start again
                 partial.unlink(missing_ok=True)
                 checkpoint.unlink(missing_ok=True)
+                runup.unlink(missing_ok=True)
                 resumed = False
                 ds = simulate(scene, duration=duration, sample_rate=sample_rate, out=partial,
                               **options)
@@ -392,6 +401,7 @@ def _record(scene, final, rid, duration, sample_rate, options):
               "warnings": [(w.category, str(w.message)) for w in caught]}
     os.replace(partial, final)
     checkpoint.unlink(missing_ok=True)
+    runup.unlink(missing_ok=True)
     return result
 
 

@@ -342,6 +342,82 @@ def test_resume_reproduces_uninterrupted_record(tmp_path):
     assert unsteady == 2 * (1 - full.attrs["steady"])  # full and part; the resume prepares nothing
 
 
+class _Killed(Exception):
+    pass
+
+
+@pytest.mark.parametrize("kill_at", [11, 16])
+def test_run_up_resumes_from_its_checkpoint(tmp_path, monkeypatch, kill_at):
+    """A run killed in its run-up resumes from the run-up's checkpoint and gives
+    the record of a run never killed, bit for bit (same thread count).
+
+    With a checkpoint at every sub-block, the set-up writes save 1 and block k's
+    sub-blocks saves 10 k - 8 ... 10 k + 1: save 11 ends the first block before
+    the absorber is tuned (so the resumed run measures the resonance itself),
+    save 16 falls in the second block, after the tuning.  The resumed run
+    repeats no finished sub-block, and the run-up's file is gone once the
+    record has its own checkpoint."""
+    import basalseis.simulation as simulation
+
+    cell = shear_cell(size=(8, 8), height=10, wall_velocity=5.0, seed=1, dt_factor=10,
+                      plate_absorber=0.2)
+    options = dict(duration=0.002, sample_rate=100e3, chunk_duration=0.001, max_blocks=2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SteadyStateWarning)
+        full = simulate(cell, out=tmp_path / "full.nc", **options)
+        out = tmp_path / "part.nc"
+        runup = tmp_path / "part.nc.runup.npz"
+        save = simulation._RunUpCheckpoint.save
+        count = {"saves": 0, "samples": 0}
+
+        def killing_save(self, sim, info, run, partial, force=False):
+            save(self, sim, info, run, partial, force)
+            count["saves"] += 1
+            if count["saves"] == kill_at:
+                raise _Killed
+
+        monkeypatch.setattr(simulation, "RUNUP_CHECKPOINT_INTERVAL", 0.0)
+        monkeypatch.setattr(simulation._RunUpCheckpoint, "save", killing_save)
+        with pytest.raises(_Killed):
+            simulate(cell, out=out, **options)
+        assert runup.exists() and not out.exists()
+        monkeypatch.setattr(simulation._RunUpCheckpoint, "save", save)
+        monitor = simulation._monitor
+
+        def counting_monitor(scene, sim, info, duration, partial=None, save=None):
+            count["samples"] += 100 - (0 if partial is None else partial["k"])
+            return monitor(scene, sim, info, duration, partial, save)
+
+        monkeypatch.setattr(simulation, "_monitor", counting_monitor)
+        resumed = simulate(cell, out=out, resume=True, **options)
+    assert not runup.exists()
+    assert count["samples"] == 200 - 10 * (kill_at - 1)  # what was done is not done again
+    for name in ("force_instant", "force_tiles", "top_plate_height"):
+        np.testing.assert_array_equal(resumed[name].values, full[name].values)
+    for key in ("steady", "steady_blocks", "steady_difference", "steady_limit",
+                "top_plate_resonance", "top_plate_absorber_stiffness", "record_start"):
+        np.testing.assert_array_equal(resumed.attrs[key], full.attrs[key])
+
+
+def test_run_up_checkpoint_of_another_scene_or_unreadable(tmp_path):
+    """A run-up checkpoint that is not this scene's is refused, naming what differs;
+    an unreadable one (a truncated file) is reported and the run-up starts again."""
+    from basalseis.simulation import _RunUpCheckpoint, prepare
+
+    cell = shear_cell(size=(8, 8), height=10, wall_velocity=5.0, seed=1, dt_factor=10)
+    path = tmp_path / "runup.npz"
+    np.savez(path, _runup_n_particles=np.array(3), _runup_block=np.array(0.01))
+    with pytest.raises(ValueError, match="3 particles, the scene builds .* another scene"):
+        _RunUpCheckpoint(path, 0.0).load(cell)
+    path.write_bytes(b"PK\x03\x04 not a whole file")
+    with pytest.warns(RuntimeWarning, match="unreadable.*starting the run-up again"):
+        assert _RunUpCheckpoint(path, 0.0).load(cell) is None
+    with pytest.raises(ValueError, match="checkpoint_interval must be a finite time >= 0 s"):
+        prepare(cell, checkpoint=path, checkpoint_interval=-1.0)
+    with pytest.raises(ValueError, match="resume=True needs checkpoint"):
+        prepare(cell, resume=True)
+
+
 def test_plate_absorber_damps_the_plate_ringing():
     """An 8 d cell at I ~ 1e-2 (V = 0.138 m/s): the free plate rings on the
     bed near 1-2 kHz, its velocity spectrum peaking tens of times above the

@@ -396,9 +396,10 @@ def test_plan_and_index_read_the_state_from_the_files(tmp_path):
     ids = [sweeps.run_id(c, **RECORD) for c in cells[:3]]
     store.mkdir()
     (store / (ids[1] + sweeps.PARTIAL + ".checkpoint.npz")).write_bytes(b"")
+    (store / (ids[2] + sweeps.PARTIAL + ".runup.npz")).write_bytes(b"")  # killed in its run-up
     table = sweeps.plan(cells, store, **RECORD)
     assert list(table["run"].values) == ids
-    assert table["status"].values.tolist() == ["pending", "partial", "pending"]
+    assert table["status"].values.tolist() == ["pending", "partial", "partial"]
     assert table["path"].values[0] == str(store.resolve() / (ids[0] + ".nc"))
     assert table["size_x"].attrs == {"units": "1",
                                      "long_name": "domain size along x in grain diameters"}
