@@ -104,7 +104,8 @@ Steps (seed: Simulation Setup, Wall Analyses):
    after the set-up and then at a sub-block's end at most every
    ``RUNUP_CHECKPOINT_INTERVAL`` = 60 s of wall-clock time; see
    :func:`prepare`), so a run killed during its run-up resumes there, to
-   the same bits, and loses at most a minute and a tenth of a block.
+   the same bits, and loses at most a minute and a tenth of a block once
+   the set-up is done.
 5. **Rheology, on request.** With ``rheology=True`` (or coarse-graining
    settings), the recording stops every ``rheology_interval`` at a sample
    instant and :func:`basalseis.rheology.snapshot` coarse-grains the state
@@ -114,6 +115,7 @@ Steps (seed: Simulation Setup, Wall Analyses):
    same, bit for bit, with and without it.  :func:`basalseis.rheology`
    turns the snapshots into time-averaged profiles and bed averages.
 """
+import json
 import math
 import numbers
 import os
@@ -400,22 +402,31 @@ def _rebuild(scene):
     return sim, info
 
 
+def _runup_key(scene, steady_tolerance, max_blocks, min_blocks):
+    """What a run-up checkpoint must match to be resumed: the scene's parameters
+    (material included) and the settings of the stationarity test, as text."""
+    settings = {"steady_tolerance": float(steady_tolerance), "max_blocks": int(max_blocks),
+                "min_blocks": int(min_blocks)}
+    return json.dumps({"scene": scene.to_dict(), "run_up": settings}, sort_keys=True, default=str)
+
+
 class _RunUpCheckpoint:
     """The run-up's checkpoint file: the state and how far steps 1-2 have got.
 
-    Written atomically (a temporary file renamed over the old one) at most
-    every ``interval`` seconds of wall-clock time, at the end of a sub-block
-    of a stationarity block, and once when the set-up (step 1) is done.  It
-    holds :meth:`System.get_state` plus ``_runup_*`` arrays: the blocks
-    finished, the last finished block's sub-block means, whether the
+    Written atomically (a temporary file renamed over the old one) once when
+    the set-up (step 1) is done and then at the end of a sub-block of a
+    stationarity block, at most every ``interval`` seconds of wall-clock
+    time.  It holds :meth:`System.get_state` plus ``_runup_*`` arrays: the
+    blocks finished, the last finished block's sub-block means, whether the
     absorber is tuned, the current block's samples so far, the plate's mass,
-    damper and resonance prominence, and the block length and particle
-    count, which must match on loading.
+    damper and resonance prominence, and ``key`` (:func:`_runup_key`: the
+    scene and the stationarity settings), which must match on loading.
     """
 
-    def __init__(self, path, interval):
+    def __init__(self, path, interval, key):
         self.path = os.fspath(path)
         self.interval = float(interval)
+        self.key = key
         self.last = None
 
     def save(self, sim, info, run, partial, force=False):
@@ -425,12 +436,12 @@ class _RunUpCheckpoint:
         state = sim.get_state()
         prev = run["prev"]
         state.update({
+            "_runup_key": np.array(self.key),
             "_runup_blocks": np.array(run["blocks"]),
             "_runup_block": np.array(run["block"]),
             "_runup_tuned": np.array(run["tuned"]),
             "_runup_prev": np.zeros((0, 0)) if prev is None else np.asarray(prev),
             "_runup_info": np.array([info.get(k, np.nan) for k in _RUNUP_INFO]),
-            "_runup_n_particles": np.array(sim.n_particles),
         })
         if partial is not None:
             state["_runup_k"] = np.array(partial["k"])
@@ -448,34 +459,45 @@ class _RunUpCheckpoint:
         try:
             with np.load(self.path, allow_pickle=False) as stored:
                 saved = dict(stored)
-            saved["_runup_n_particles"], saved["_runup_block"]  # noqa: B018 (present?)
+            # files of the first version (2026-12-17) hold the particle count and the
+            # block length instead of the key; they are checked on those alone
+            key = str(saved["_runup_key"]) if "_runup_key" in saved else None
+            legacy = (int(saved["_runup_n_particles"]), float(saved["_runup_block"])) \
+                if key is None else None
         except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
             warnings.warn(f"run-up checkpoint {self.path} is unreadable ({exc}); starting the "
                           f"run-up again", RuntimeWarning, stacklevel=4)
             return None
-        sim, info = _rebuild(scene)
-        if int(saved["_runup_n_particles"]) != sim.n_particles:
-            raise ValueError(f"run-up checkpoint {self.path}: {int(saved['_runup_n_particles'])} "
-                             f"particles, the scene builds {sim.n_particles}; it belongs to "
-                             f"another scene (delete it to start again)")
+        if key is None:
+            sim, info = _rebuild(scene)
+            if legacy != (sim.n_particles, _block_duration(scene, sim)):
+                raise ValueError(f"run-up checkpoint {self.path}: {legacy[0]} particles and "
+                                 f"blocks of {legacy[1]:.6g} s, the scene builds "
+                                 f"{sim.n_particles} and {_block_duration(scene, sim):.6g} s; "
+                                 f"it belongs to another scene (delete it to start again)")
+        elif key != self.key:
+            mine, theirs = json.loads(self.key), json.loads(key)
+            differ = sorted(k for k in set(mine["scene"]) | set(theirs["scene"])
+                            if mine["scene"].get(k) != theirs["scene"].get(k))
+            differ += sorted(k for k in mine["run_up"]
+                             if mine["run_up"][k] != theirs["run_up"].get(k))
+            raise ValueError(f"run-up checkpoint {self.path} belongs to another scene or other "
+                             f"stationarity settings (they differ in: {', '.join(differ)}); "
+                             f"delete it to start the run-up again")
+        else:
+            sim, info = _rebuild(scene)
         sim.set_state({k: v for k, v in saved.items() if not k.startswith("_runup_")})
-        block = _block_duration(scene, sim)
-        if not math.isclose(float(saved["_runup_block"]), block, rel_tol=1e-12):
-            raise ValueError(f"run-up checkpoint {self.path}: blocks of "
-                             f"{float(saved['_runup_block']):.6g} s, the scene's are "
-                             f"{block:.6g} s; it belongs to another scene (delete it to start "
-                             f"again)")
-        for key, value in zip(_RUNUP_INFO, saved["_runup_info"]):
+        for name, value in zip(_RUNUP_INFO, saved["_runup_info"]):
             if math.isfinite(value):
-                info[key] = float(value)
+                info[name] = float(value)
         prev = saved["_runup_prev"]
-        run = {"blocks": int(saved["_runup_blocks"]), "block": block,
+        run = {"blocks": int(saved["_runup_blocks"]), "block": float(saved["_runup_block"]),
                "tuned": bool(saved["_runup_tuned"]), "prev": prev if prev.size else None}
         partial = None
         if "_runup_k" in saved:
             partial = {"k": int(saved["_runup_k"])}
-            for key in ("force", "third", "momentum", "time"):
-                partial[key] = np.array(saved["_runup_" + key])
+            for name in ("force", "third", "momentum", "time"):
+                partial[name] = np.array(saved["_runup_" + name])
         return sim, info, run, partial
 
 
@@ -487,15 +509,22 @@ def prepare(scene, progress=False, steady_tolerance=0.05, max_blocks=20, min_blo
     the preparation (see :func:`simulate`).
 
     With ``checkpoint`` (a file name), the run-up's state is saved there as it
-    goes: once the set-up is done, then at the end of a sub-block whenever
-    ``checkpoint_interval`` seconds of wall-clock time [s, >= 0; default
-    ``RUNUP_CHECKPOINT_INTERVAL`` = 60 s] have passed since the last save.  ``resume=True`` continues from that file if it
-    exists, giving the same state, bit for bit on the same thread count, as
-    a run-up that was never interrupted (the file only holds what the run-up
-    has computed; what it decides next is computed again from it).  A
-    killed run-up then loses at most ``checkpoint_interval`` plus one
-    sub-block (a tenth of a block) of work.  The file is left in place;
-    :func:`simulate` deletes it once the record has its own checkpoint.
+    goes: once the set-up (settling, the top plate or the chute's tilt) is
+    done, then at the end of a sub-block whenever ``checkpoint_interval``
+    seconds of wall-clock time [s, >= 0; default
+    ``RUNUP_CHECKPOINT_INTERVAL`` = 60 s] have passed since the last save.
+    ``resume=True`` continues from that file if it exists, giving the same
+    state, bit for bit on the same thread count, as a run-up that was never
+    interrupted (the file only holds what the run-up has computed; what it
+    decides next is computed again from it).  After the set-up, a killed
+    run-up loses at most ``checkpoint_interval`` plus one sub-block (a tenth
+    of a block), and the absorber's resonance measurement when it was killed
+    there; before it, the set-up is done again.  The file must have been
+    written for the same scene and the same ``steady_tolerance``,
+    ``max_blocks`` and ``min_blocks`` (else ``ValueError``, naming what
+    differs); an unreadable one is reported (``RuntimeWarning``) and the
+    run-up starts again.  The file is left in place; :func:`simulate`
+    deletes it once the record has its own checkpoint.
 
     Returns
     -------
@@ -512,7 +541,8 @@ def prepare(scene, progress=False, steady_tolerance=0.05, max_blocks=20, min_blo
                          f"{checkpoint_interval!r}")
     if resume and checkpoint is None:
         raise ValueError("resume=True needs checkpoint (the run-up's file to continue)")
-    saver = None if checkpoint is None else _RunUpCheckpoint(checkpoint, checkpoint_interval)
+    saver = None if checkpoint is None else _RunUpCheckpoint(
+        checkpoint, checkpoint_interval, _runup_key(scene, steady_tolerance, max_blocks, min_blocks))
     loaded = saver.load(scene) if resume else None
     shear = isinstance(scene, ShearCell)
     if loaded is not None:
@@ -979,7 +1009,13 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
         every = max(1, int(round(rheology_interval * sample_rate)))
 
     done = 0
+    if out is not None and not resume:
+        for stale in (checkpoint, runup):  # a new run: an older run's checkpoints must not
+            if os.path.exists(stale):     # be resumed later in its place
+                os.remove(stale)
     if resume and checkpoint and os.path.exists(checkpoint):
+        if os.path.exists(runup):  # killed between writing the record's checkpoint and this
+            os.remove(runup)
         sim, info = _rebuild(scene)
         saved = np.load(checkpoint, allow_pickle=False)
         sim.set_state(saved)

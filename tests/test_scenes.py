@@ -356,7 +356,8 @@ def test_run_up_resumes_from_its_checkpoint(tmp_path, monkeypatch, kill_at):
     the absorber is tuned (so the resumed run measures the resonance itself),
     save 16 falls in the second block, after the tuning.  The resumed run
     repeats no finished sub-block, and the run-up's file is gone once the
-    record has its own checkpoint."""
+    record has its own checkpoint.  A new run (``resume=False``) first deletes
+    an older run's checkpoint, which a later resume would otherwise take up."""
     import basalseis.simulation as simulation
 
     cell = shear_cell(size=(8, 8), height=10, wall_velocity=5.0, seed=1, dt_factor=10,
@@ -378,9 +379,11 @@ def test_run_up_resumes_from_its_checkpoint(tmp_path, monkeypatch, kill_at):
 
         monkeypatch.setattr(simulation, "RUNUP_CHECKPOINT_INTERVAL", 0.0)
         monkeypatch.setattr(simulation._RunUpCheckpoint, "save", killing_save)
+        stale = tmp_path / "part.nc.checkpoint.npz"  # an older run's: a new run deletes it
+        stale.write_bytes(b"older")
         with pytest.raises(_Killed):
             simulate(cell, out=out, **options)
-        assert runup.exists() and not out.exists()
+        assert runup.exists() and not out.exists() and not stale.exists()
         monkeypatch.setattr(simulation._RunUpCheckpoint, "save", save)
         monitor = simulation._monitor
 
@@ -400,18 +403,29 @@ def test_run_up_resumes_from_its_checkpoint(tmp_path, monkeypatch, kill_at):
 
 
 def test_run_up_checkpoint_of_another_scene_or_unreadable(tmp_path):
-    """A run-up checkpoint that is not this scene's is refused, naming what differs;
-    an unreadable one (a truncated file) is reported and the run-up starts again."""
-    from basalseis.simulation import _RunUpCheckpoint, prepare
+    """A run-up checkpoint written for another scene or other stationarity settings
+    is refused, naming what differs (a file of the first format, without that key, by
+    its particle count and block length); an unreadable one (a truncated file) is
+    reported and the run-up starts again."""
+    from basalseis.simulation import _runup_key, _RunUpCheckpoint, prepare
 
     cell = shear_cell(size=(8, 8), height=10, wall_velocity=5.0, seed=1, dt_factor=10)
+    other = shear_cell(size=(8, 8), height=10, wall_velocity=5.0, seed=1, dt_factor=10,
+                       pressure=3000.0)
+    key = _runup_key(cell, 0.05, 20, 1)
     path = tmp_path / "runup.npz"
+    np.savez(path, _runup_key=np.array(_runup_key(other, 0.05, 20, 1)))
+    with pytest.raises(ValueError, match=r"another scene .*differ in: pressure\)"):
+        _RunUpCheckpoint(path, 0.0, key).load(cell)
+    np.savez(path, _runup_key=np.array(_runup_key(cell, 0.05, 8, 2)))
+    with pytest.raises(ValueError, match=r"differ in: max_blocks, min_blocks\)"):
+        _RunUpCheckpoint(path, 0.0, key).load(cell)
     np.savez(path, _runup_n_particles=np.array(3), _runup_block=np.array(0.01))
-    with pytest.raises(ValueError, match="3 particles, the scene builds .* another scene"):
-        _RunUpCheckpoint(path, 0.0).load(cell)
+    with pytest.raises(ValueError, match="3 particles and blocks of 0.01 s, the scene builds"):
+        _RunUpCheckpoint(path, 0.0, key).load(cell)
     path.write_bytes(b"PK\x03\x04 not a whole file")
     with pytest.warns(RuntimeWarning, match="unreadable.*starting the run-up again"):
-        assert _RunUpCheckpoint(path, 0.0).load(cell) is None
+        assert _RunUpCheckpoint(path, 0.0, key).load(cell) is None
     with pytest.raises(ValueError, match="checkpoint_interval must be a finite time >= 0 s"):
         prepare(cell, checkpoint=path, checkpoint_interval=-1.0)
     with pytest.raises(ValueError, match="resume=True needs checkpoint"):
