@@ -20,26 +20,34 @@ test would not do).
 """
 import os
 
-# Numba's OpenMP threading layer: how a worker waits between parallel regions.
-# The engine opens two parallel regions per time step.  Measured on this
-# project's 2-core machine (README, "The DEM engine"):
+# Threading layer: how a worker waits between parallel regions.  The engine
+# opens two parallel regions per time step.  Measured on this project's 2-core
+# machine (README, "Shared cores"; benchmarks/dem_throughput.py
+# --threading-layer, --busy 1), in 1e6 particle-steps/s on 2 threads:
 #
-# * cores free: a worker that sleeps at once (OMP_WAIT_POLICY=PASSIVE) costs a
-#   futex wake-up at every region; on 2 threads the 10k-sphere bed ran at
-#   1.20e7 particle-steps/s that way and 1.50e7 with a short spin
-#   (GOMP_SPINCOUNT=10000, policy unset), the 37k bed at 1.32e7 and 1.41e7,
-#   and a 1 000-sphere bed gains from a second thread only with the spin;
-# * one other busy process: spinning workers stall each barrier while the
-#   thread they wait for is descheduled.  A 512-sphere gas on 2 threads took
-#   75 us per step spinning, 23 passive and 15 on one thread; a 5 832-sphere
-#   gas 420, 176 and 140 us; our test suite ran 5x slower.
+# * Intel TBB (the default where the ``tbb`` package is installed, as the
+#   README's install does on Linux x86_64; loaded by :func:`_load_tbb`): its
+#   workers spin briefly, then yield and sleep.  Cores free: the 10k-sphere bed
+#   ran at 15.1 (OpenMP sleeping: 10.6, one thread: 8.8), the 37k bed at 15.6
+#   (8.9 on one).  With one other busy process: 7.2 and 8.1 (OpenMP sleeping
+#   8.3 and 8.3, one thread 9.0 and 9.3), so it loses 10-20 % there where
+#   sleeping OpenMP workers gain nothing when the cores are free.
+# * OpenMP (when TBB is missing or NUMBA_THREADING_LAYER=omp): a worker that
+#   sleeps at once (OMP_WAIT_POLICY=PASSIVE, the default set below) costs a
+#   futex wake-up at every region; a short spin (GOMP_SPINCOUNT=10000, policy
+#   unset) is as fast as TBB on free cores, but spinning workers stall each
+#   barrier while the thread they wait for is descheduled: with one other
+#   busy process, a 512-sphere gas on 2 threads took 75 us per step spinning,
+#   23 passive and 15 on one thread, a 5 832-sphere gas 420, 176 and 140 us,
+#   and our test suite ran 5x slower.
 #
-# So by default workers sleep (PASSIVE) and small systems run on one thread
-# (``basalseis.dem.system.PARALLEL_MIN_PARTICLES``).  On a machine you have to
-# yourself, set GOMP_SPINCOUNT=10000 before importing basalseis: the policy is
-# then left unset (bounded spin) and systems from 500 particles use all
-# threads.  An OMP_WAIT_POLICY you set is kept.  (Read when libgomp starts,
-# i.e. at the first parallel kernel call, so this must run before it.)
+# Small systems run on one thread (``basalseis.dem.system``: under 5 000
+# particles with sleeping OpenMP workers, under 1 000 with TBB, under 500 with
+# the spin).  On a machine you have to yourself without TBB, set
+# GOMP_SPINCOUNT=10000 before importing basalseis: the policy is then left
+# unset (bounded spin).  An OMP_WAIT_POLICY you set is kept.  (Read when
+# libgomp starts, i.e. at the first parallel kernel call, so this must run
+# before it.)
 def _spins():
     """Whether the user chose the bounded spin: GOMP_SPINCOUNT > 0, no policy."""
     try:
@@ -49,14 +57,63 @@ def _spins():
     return count > 0 and "OMP_WAIT_POLICY" not in os.environ
 
 
-#: True when workers spin (see above); it also lowers the one-thread threshold,
-#: so a checkpoint resumes bit for bit only under the same setting.
-SPIN = _spins()
 if "GOMP_SPINCOUNT" not in os.environ:
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
+import ctypes  # noqa: E402
 import hashlib  # noqa: E402
+import sys  # noqa: E402
 from pathlib import Path  # noqa: E402
+
+#: File name of Intel TBB's library, per platform (the ``tbb`` package on PyPI).
+_TBB_LIBRARY = {"linux": "libtbb.so.12", "win32": "tbb12.dll", "darwin": "libtbb.12.dylib"}
+
+
+def _load_tbb():
+    """Load Intel TBB so that Numba's ``tbb`` threading layer can start; its path or None.
+
+    Numba tries the threading layers tbb, omp, workqueue in that order, but
+    finds TBB's library only on the dynamic loader's path, and pip installs
+    it in the environment's ``lib/``, which is not on that path.  Loading it
+    here first (``RTLD_GLOBAL``) lets Numba's ``tbbpool`` link against it.
+    Nothing is loaded when ``NUMBA_THREADING_LAYER`` names another layer or
+    the ``tbb`` package is missing (then OpenMP runs, as before).  Why TBB:
+    README, "Shared cores".
+    """
+    if os.environ.get("NUMBA_THREADING_LAYER", "default").lower() in ("omp", "workqueue"):
+        return None
+    name = _TBB_LIBRARY.get(sys.platform)
+    if name is None:
+        return None
+    candidates = []
+    try:
+        from importlib import metadata
+
+        candidates += [f.locate() for f in metadata.files("tbb") or () if f.name == name]
+    except Exception:  # noqa: BLE001 (not installed, or metadata without a file list)
+        pass
+    candidates.append(Path(sys.prefix) / "lib" / name)
+    for path in candidates:
+        if os.path.exists(path):
+            try:
+                ctypes.CDLL(os.fspath(path), mode=getattr(ctypes, "RTLD_GLOBAL", 0))
+            except OSError:
+                continue
+            try:  # Numba's TBB layer itself (it checks TBB's version)
+                from numba.np.ufunc import tbbpool  # noqa: F401
+            except ImportError:
+                return None
+            return os.path.normpath(path)
+    return None
+
+
+#: Path of the TBB library loaded for Numba's tbb threading layer, or None
+#: (then the OpenMP layer runs, with the wait policy above).
+TBB = _load_tbb()
+#: True when OpenMP workers spin (see above).  Like :data:`TBB`, it lowers the
+#: one-thread threshold (``basalseis.dem.system``), so a checkpoint resumes bit
+#: for bit only under the same threading layer and setting.
+SPIN = TBB is None and _spins()
 
 import numba  # noqa: E402
 

@@ -5,6 +5,7 @@ Usage::
     python benchmarks/dem_throughput.py                 # 1k, 10k, 37k beds; 1 and 2 threads
     python benchmarks/dem_throughput.py --quick         # 1k bed, few steps (< 1 min once cached)
     python benchmarks/dem_throughput.py --sizes 37k --threads 1 --steps 2000 --no-lammps
+    python benchmarks/dem_throughput.py --threading-layer omp --busy 1 --no-lammps
 
 What is measured
 ----------------
@@ -49,7 +50,13 @@ sqrt(2) x basalseis' c_e sqrt(m kn); basalseis' dashpots use velocities
 predicted at t + dt and it corrects the impulse at contact onset/end
 (``basalseis.dem.contact``), LAMMPS uses the half-step velocities.
 
-Thread wake-up: by default basalseis' OpenMP workers sleep between the two
+Threading layer: where the ``tbb`` package is installed (the README's install
+on Linux x86_64) basalseis runs Numba's TBB layer, whose workers spin briefly
+and then sleep, and systems under 1 000 particles run on one thread.
+``--threading-layer omp`` runs the OpenMP layer instead, and ``--busy N``
+keeps N busy-looping processes running beside basalseis (a shared machine).
+
+Thread wake-up on OpenMP: basalseis' OpenMP workers sleep between the two
 parallel regions of each step (``OMP_WAIT_POLICY=PASSIVE``, set by
 ``basalseis._numba``), and systems under 5 000 particles run on one thread.
 ``--spin 10000`` runs the workers with the opt-in bounded spin instead
@@ -380,10 +387,13 @@ def run_lammps(bed, data_path, ranks, steps, warmup, repeat, lmp, mpirun, env, t
 # ----------------------------------------------------------------------------
 # driver
 # ----------------------------------------------------------------------------
-def run_basalseis(bed_path, threads, steps, warmup, repeat, timeout, wait_policy=None, spin=None):
+def run_basalseis(bed_path, threads, steps, warmup, repeat, timeout, wait_policy=None, spin=None,
+                  layer=None):
     env = dict(os.environ)
     env["NUMBA_NUM_THREADS"] = str(threads)
     env["OMP_NUM_THREADS"] = "1"
+    if layer:
+        env["NUMBA_THREADING_LAYER"] = layer
     if wait_policy:
         env["OMP_WAIT_POLICY"] = wait_policy
     if spin:
@@ -455,6 +465,12 @@ def main(argv=None):
     ap.add_argument("--spin", type=int, default=None, metavar="N",
                     help="set GOMP_SPINCOUNT=N (policy unset) for the basalseis workers: the opt-in "
                          "bounded spin of basalseis._numba (10000 there)")
+    ap.add_argument("--threading-layer", choices=["omp", "tbb"], default=None,
+                    help="Numba threading layer of the basalseis runs (default: Numba's choice, "
+                         "tbb when the tbb package is installed)")
+    ap.add_argument("--busy", type=int, default=0, metavar="N",
+                    help="keep N busy-looping processes running while basalseis runs (a shared "
+                         "machine); the idle-CPU wait is then skipped")
     ap.add_argument("--json", default=None, help="write all results to this file")
     ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
@@ -509,13 +525,23 @@ def main(argv=None):
         for t in threads:
             row = dict(bed=name, n=n, threads=t, steps=steps)
             try:
-                row["basalseis"] = _with_retries(
-                    lambda: run_basalseis(bed["path"], t, steps, warmup, args.repeat,
-                                          args.timeout, args.omp_wait_policy, args.spin),
-                    args.retries, args.max_stall, f"basalseis {name} x{t}", t,
-                    args.wait_idle)
+                hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"])
+                        for _ in range(args.busy)]
+                try:
+                    row["basalseis"] = _with_retries(
+                        lambda: run_basalseis(bed["path"], t, steps, warmup, args.repeat,
+                                              args.timeout, args.omp_wait_policy, args.spin,
+                                              args.threading_layer),
+                        0 if args.busy else args.retries, args.max_stall,
+                        f"basalseis {name} x{t}", t, 0.0 if args.busy else args.wait_idle)
+                finally:
+                    for hog in hogs:
+                        hog.kill()
+                        hog.wait()
                 b = row["basalseis"]
-                print(f"  basalseis {t} thr: {b['psteps_per_s'] / 1e6:7.2f} Mpart-steps/s  "
+                print(f"  basalseis {t} thr ({b['threading_layer']}"
+                      f"{f', {args.busy} busy' if args.busy else ''}): "
+                      f"{b['psteps_per_s'] / 1e6:7.2f} Mpart-steps/s  "
                       f"{b['mem_bytes_per_particle']:6.0f} B/particle  "
                       f"(cpu/wall {b['best']['cpu_per_wall']:.2f}, stall "
                       f"{_fmt(b['best']['stall'], '.0%')}, rebuilds {b['best']['rebuilds']})",

@@ -284,21 +284,34 @@ sim = dense_gas(restitution=0.6, friction=0.5, dt_factor=50, spacing=1.06, jitte
                 n_side=18)  # 5832 particles: above PARALLEL_MIN_PARTICLES, so threads are used
 sim.run(steps=1000)
 np.save({out!r}, np.concatenate([sim.positions, sim.velocities, sim.omegas]))
+import numba
+open({out!r} + ".layer", "w").write(numba.threading_layer())
 """
 
 
-def _run_with_threads(threads, out, tmp_path):
+def _run_with_threads(threads, out, tmp_path, layer=None):
+    """The gas's final state from a fresh process on ``threads`` threads, and the
+    threading layer it ran on (``layer`` forces one)."""
     env = dict(os.environ, NUMBA_NUM_THREADS=str(threads))
+    if layer is not None:
+        env["NUMBA_THREADING_LAYER"] = layer
     code = _DETERMINISM.format(tests=os.path.dirname(__file__), out=str(out))
     subprocess.run([sys.executable, "-c", code], check=True, env=env, cwd=tmp_path)
-    return np.load(out)
+    with open(str(out) + ".layer") as f:
+        return np.load(out), f.read()
 
 
 def test_deterministic_for_fixed_threads_and_close_across(tmp_path):
-    a = _run_with_threads(2, tmp_path / "a.npy", tmp_path)
-    b = _run_with_threads(2, tmp_path / "b.npy", tmp_path)
-    c = _run_with_threads(1, tmp_path / "c.npy", tmp_path)
+    """Same thread count: the same bits, on TBB (the default where the tbb package
+    is installed) and on OpenMP alike, since each chunk of particles writes its own
+    buffers whichever thread runs it; another thread count agrees to round-off."""
+    a, layer = _run_with_threads(2, tmp_path / "a.npy", tmp_path)
+    b, _ = _run_with_threads(2, tmp_path / "b.npy", tmp_path)
+    c, _ = _run_with_threads(1, tmp_path / "c.npy", tmp_path)
+    d, omp = _run_with_threads(2, tmp_path / "d.npy", tmp_path, layer="omp")
+    assert layer == ("tbb" if basalseis._numba.TBB else "omp") and omp == "omp"
     np.testing.assert_array_equal(a, b)  # same thread count: same bits
+    np.testing.assert_array_equal(a, d)  # and the same on the other layer
     # another thread count sums the chunk buffers in another order; 1000 steps
     # of a dense frictional gas amplify that round-off, so positions agree to
     # ~1e-9 m (2e-7 d), not to the bit

@@ -20,7 +20,7 @@ OVERLAP_TOLERANCE = 0.01
 DEFAULT_SKIN = 0.1
 #: Systems with fewer particles run on one thread: below this size the two
 #: parallel regions per step cost more in thread wake-ups than they save.
-#: With sleeping OpenMP workers (the default, ``basalseis._numba``) a
+#: With sleeping OpenMP workers (the default without TBB, ``basalseis._numba``) a
 #: 1 000-sphere bed ran at 6.3e6 particle-steps/s on one thread and 4.4e6 on
 #: two.  With the opt-in bounded spin (``GOMP_SPINCOUNT``) the threshold is
 #: :data:`PARALLEL_MIN_PARTICLES_SPIN`.
@@ -30,6 +30,11 @@ PARALLEL_MIN_PARTICLES = 5000
 #: of 512 the same on both, of 1 000 25 against 20; the settled 1 000-sphere bed
 #: of ``benchmarks/`` ran at 1.0e7 and 1.8e7 particle-steps/s.
 PARALLEL_MIN_PARTICLES_SPIN = 500
+#: The threshold with Intel TBB's workers (``basalseis._numba.TBB``), measured on
+#: the settled 1 000-sphere bed of ``benchmarks/``: 1.32e7 particle-steps/s on
+#: two threads against 1.06e7 on one with both cores free, and 0.90e7 against
+#: 1.05e7 with one other busy process.
+PARALLEL_MIN_PARTICLES_TBB = 1000
 
 
 def _vector3(name, value):
@@ -903,7 +908,12 @@ class System:
     # --- running --------------------------------------------------------------
     def _threads(self):
         """Threads this system runs on: all of Numba's, or one for small systems."""
-        smallest = PARALLEL_MIN_PARTICLES_SPIN if _numba.SPIN else PARALLEL_MIN_PARTICLES
+        if _numba.TBB:
+            smallest = PARALLEL_MIN_PARTICLES_TBB
+        elif _numba.SPIN:
+            smallest = PARALLEL_MIN_PARTICLES_SPIN
+        else:
+            smallest = PARALLEL_MIN_PARTICLES
         if self.n_particles < smallest:
             return 1
         return numba.get_num_threads()
