@@ -765,8 +765,9 @@ class System:
     def get_state(self):
         """Everything needed to continue this run bit for bit, as a dict of arrays.
 
-        Bit for bit on the same number of threads (and the same OpenMP spin
-        setting, which moves the one-thread threshold, ``basalseis._numba``).
+        Bit for bit on the same number of threads (and the same threading
+        layer and OpenMP spin setting, which move the one-thread threshold,
+        ``basalseis._numba``).
 
         The neighbour list, tangential histories and the forces of the last
         step are included, so :meth:`set_state` resumes without re-evaluating
