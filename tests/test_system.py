@@ -320,6 +320,20 @@ def test_deterministic_for_fixed_threads_and_close_across(tmp_path):
     np.testing.assert_allclose(a[:n], c[:n], rtol=0, atol=1e-9)
 
 
+def test_tbb_is_loaded_where_it_is_installed():
+    """The install brings the tbb package on Linux x86_64; basalseis must then find
+    its library, or Numba silently falls back to OpenMP (README, "Threading layer")."""
+    from importlib import metadata
+
+    try:
+        metadata.version("tbb")
+    except metadata.PackageNotFoundError:
+        pytest.skip("the tbb package is not installed")
+    if os.environ.get("NUMBA_THREADING_LAYER", "default").lower() in ("omp", "workqueue"):
+        pytest.skip("NUMBA_THREADING_LAYER chooses another layer")
+    assert basalseis._numba.TBB is not None and os.path.exists(basalseis._numba.TBB)
+
+
 def _walled_frictional_gas():
     """176 frictional grains thrown at a flat floor (y = 0) plus one frozen grain."""
     mat = Material(D, 1050.0, kn=3e4, restitution=0.6, friction=0.53)

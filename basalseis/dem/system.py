@@ -37,6 +37,19 @@ PARALLEL_MIN_PARTICLES_SPIN = 500
 PARALLEL_MIN_PARTICLES_TBB = 1000
 
 
+def _on_tbb():
+    """Whether Numba runs (or, before its first parallel kernel, will run) the TBB layer.
+
+    ``basalseis._numba`` loads TBB at import; a parallel kernel launched
+    before that (in the user's own code) may already have fixed OpenMP."""
+    if not _numba.TBB:
+        return False
+    try:
+        return numba.threading_layer() == "tbb"
+    except ValueError:  # no parallel kernel has run yet: the first takes TBB
+        return True
+
+
 def _vector3(name, value):
     arr = np.asarray(value, dtype=float)
     if arr.shape != (3,):
@@ -909,7 +922,7 @@ class System:
     # --- running --------------------------------------------------------------
     def _threads(self):
         """Threads this system runs on: all of Numba's, or one for small systems."""
-        if _numba.TBB:
+        if _on_tbb():
             smallest = PARALLEL_MIN_PARTICLES_TBB
         elif _numba.SPIN:
             smallest = PARALLEL_MIN_PARTICLES_SPIN
