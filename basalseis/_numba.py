@@ -22,32 +22,33 @@ import os
 
 # Threading layer: how a worker waits between parallel regions.  The engine
 # opens two parallel regions per time step.  Measured on this project's 2-core
-# machine (README, "Shared cores"; benchmarks/dem_throughput.py
-# --threading-layer, --busy 1), in 1e6 particle-steps/s on 2 threads:
+# machine on 2026-12-17 (README, "Threading layer (TBB)" and "Performance";
+# benchmarks/dem_throughput.py --threading-layer, --busy 1), in 1e6
+# particle-steps/s on 2 threads:
 #
 # * Intel TBB (the default where the ``tbb`` package is installed, as the
 #   README's install does on Linux x86_64; loaded by :func:`_load_tbb`): its
 #   workers spin briefly, then yield and sleep.  Cores free: the 10k-sphere bed
-#   ran at 15.1 (OpenMP sleeping: 10.6, one thread: 8.8), the 37k bed at 15.6
-#   (8.9 on one).  With one other busy process: 7.2 and 8.1 (OpenMP sleeping
-#   8.3 and 8.3, one thread 9.0 and 9.3), so it loses 10-20 % there where
-#   sleeping OpenMP workers gain nothing when the cores are free.
+#   ran at 16.7 (OpenMP sleeping 12.4, OpenMP spin 15.6, one thread 9.0), the
+#   37k bed at 16.7 (15.6, 16.1, 9.0).  With one other busy process: 7.2 and
+#   8.1 (OpenMP sleeping 8.3 and 8.3, one thread 9.0 and 9.3), so it loses 2-13 %
+#   to sleeping workers there and gains 7-35 % on free cores.
 # * OpenMP (when TBB is missing or NUMBA_THREADING_LAYER=omp): a worker that
 #   sleeps at once (OMP_WAIT_POLICY=PASSIVE, the default set below) costs a
 #   futex wake-up at every region; a short spin (GOMP_SPINCOUNT=10000, policy
-#   unset) is as fast as TBB on free cores, but spinning workers stall each
-#   barrier while the thread they wait for is descheduled: with one other
+#   unset) is about as fast as TBB on free cores, but spinning workers stall
+#   each barrier while the thread they wait for is descheduled: with one other
 #   busy process, a 512-sphere gas on 2 threads took 75 us per step spinning,
 #   23 passive and 15 on one thread, a 5 832-sphere gas 420, 176 and 140 us,
 #   and our test suite ran 5x slower.
 #
-# Small systems run on one thread (``basalseis.dem.system``: under 5 000
-# particles with sleeping OpenMP workers, under 1 000 with TBB, under 500 with
-# the spin).  On a machine you have to yourself without TBB, set
-# GOMP_SPINCOUNT=10000 before importing basalseis: the policy is then left
-# unset (bounded spin).  An OMP_WAIT_POLICY you set is kept.  (Read when
-# libgomp starts, i.e. at the first parallel kernel call, so this must run
-# before it.)
+# Small systems run on one thread (``basalseis.dem.system``: under 1 000
+# particles with TBB, under 5 000 with sleeping OpenMP workers, under 500 with
+# the spin).  To use the spin on a machine you have to yourself, set
+# NUMBA_THREADING_LAYER=omp (where tbb is installed) and GOMP_SPINCOUNT=10000
+# before importing basalseis: the policy is then left unset (bounded spin).
+# An OMP_WAIT_POLICY you set is kept.  (Read when libgomp starts, i.e. at the
+# first parallel kernel call, so this must run before it.)
 def _spins():
     """Whether the user chose the bounded spin: GOMP_SPINCOUNT > 0, no policy."""
     try:
@@ -96,10 +97,14 @@ def _load_tbb():
     for path in candidates:
         if os.path.exists(path):
             try:
-                ctypes.CDLL(os.fspath(path), mode=getattr(ctypes, "RTLD_GLOBAL", 0))
-            except OSError:
+                library = ctypes.CDLL(os.fspath(path), mode=getattr(ctypes, "RTLD_GLOBAL", 0))
+                version = library.TBB_runtime_interface_version
+            except (OSError, AttributeError):
                 continue
-            try:  # Numba's TBB layer itself (it checks TBB's version)
+            version.argtypes, version.restype = [], ctypes.c_int
+            if version() < 12060:  # Numba's own bound: TBB 2021 update 6
+                return None
+            try:  # Numba's TBB layer links against the library just loaded
                 from numba.np.ufunc import tbbpool  # noqa: F401
             except ImportError:
                 return None
@@ -107,13 +112,17 @@ def _load_tbb():
     return None
 
 
-#: Path of the TBB library loaded for Numba's tbb threading layer, or None
-#: (then the OpenMP layer runs, with the wait policy above).
+#: Path of the TBB library loaded for Numba's tbb threading layer, or None.
+#: Which layer Numba runs is only known once it has started
+#: (``numba.threading_layer()``; ``basalseis.dem.system`` asks it): a
+#: configuration other than ``NUMBA_THREADING_LAYER`` (Numba's config file,
+#: ``numba.config``, the layer priority) can still choose OpenMP.
 TBB = _load_tbb()
-#: True when OpenMP workers spin (see above).  Like :data:`TBB`, it lowers the
-#: one-thread threshold (``basalseis.dem.system``), so a checkpoint resumes bit
-#: for bit only under the same threading layer and setting.
-SPIN = TBB is None and _spins()
+#: True when the user chose the OpenMP spin (see above); it counts only where
+#: Numba runs OpenMP.  The threading layer and this setting move the one-thread
+#: threshold (``basalseis.dem.system``), so a checkpoint resumes bit for bit
+#: only under the same ones.
+SPIN = _spins()
 
 import numba  # noqa: E402
 

@@ -16,7 +16,8 @@ or from a sweep file (``data_schemas/sweep.schema.json``, :func:`read_sweep`)::
 **Where the runs go.** ``client=None`` starts a ``distributed.LocalCluster`` on
 this machine: one worker process per core, each with one thread and
 ``NUMBA_NUM_THREADS=1`` (many small runs keep the cores busier than a few
-multi-threaded ones; systems under 5 000 particles run on one thread anyway),
+multi-threaded ones; small systems run on one thread anyway,
+``basalseis.dem.system``),
 and closes it at the end.  A ``distributed.Client`` of any cluster (SLURM via
 dask-jobqueue, Kubernetes, ...) is used as it is and left open; a scheduler
 address (``"tcp://host:8786"``) is connected to and the connection closed at

@@ -61,8 +61,9 @@ parallel regions of each step (``OMP_WAIT_POLICY=PASSIVE``, set by
 ``basalseis._numba``), and systems under 5 000 particles run on one thread.
 ``--spin 10000`` runs the workers with the opt-in bounded spin instead
 (``GOMP_SPINCOUNT=10000``, policy unset; systems from 500 particles then use
-both threads): 25 % faster on 2 free cores for the 10k bed, 7 % for the 37k
-bed, much slower when another process holds a core (``basalseis._numba``).  ``--omp-wait-policy
+both threads; it implies ``--threading-layer omp``): 26 % faster on 2 free cores
+for the 10k bed, 4 % for the 37k bed (2026-12-17), much slower when another
+process holds a core (``basalseis._numba``).  ``--omp-wait-policy
 active`` spins without bound.
 
 CPU contention: the machine may be shared.  Numba's OpenMP threads and
@@ -474,6 +475,8 @@ def main(argv=None):
     ap.add_argument("--json", default=None, help="write all results to this file")
     ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if (args.spin or args.omp_wait_policy) and args.threading_layer is None:
+        args.threading_layer = "omp"  # OpenMP settings measure nothing on TBB
 
     if args.worker:
         res = worker_basalseis(args.worker, args.steps, args.warmup, args.repeat)

@@ -332,6 +332,10 @@ def test_tbb_is_loaded_where_it_is_installed():
     if os.environ.get("NUMBA_THREADING_LAYER", "default").lower() in ("omp", "workqueue"):
         pytest.skip("NUMBA_THREADING_LAYER chooses another layer")
     assert basalseis._numba.TBB is not None and os.path.exists(basalseis._numba.TBB)
+    dense_gas(n_side=4).run(steps=2)  # starts Numba's threading layer
+    import numba
+
+    assert numba.threading_layer() == "tbb"
 
 
 def _walled_frictional_gas():

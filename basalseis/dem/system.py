@@ -30,7 +30,7 @@ PARALLEL_MIN_PARTICLES = 5000
 #: of 512 the same on both, of 1 000 25 against 20; the settled 1 000-sphere bed
 #: of ``benchmarks/`` ran at 1.0e7 and 1.8e7 particle-steps/s.
 PARALLEL_MIN_PARTICLES_SPIN = 500
-#: The threshold with Intel TBB's workers (``basalseis._numba.TBB``), measured on
+#: The threshold with Intel TBB's workers (``basalseis._numba``), measured on
 #: the settled 1 000-sphere bed of ``benchmarks/``: 1.32e7 particle-steps/s on
 #: two threads against 1.06e7 on one with both cores free, and 0.90e7 against
 #: 1.05e7 with one other busy process.
@@ -38,16 +38,15 @@ PARALLEL_MIN_PARTICLES_TBB = 1000
 
 
 def _on_tbb():
-    """Whether Numba runs (or, before its first parallel kernel, will run) the TBB layer.
+    """Whether Numba runs the TBB threading layer.
 
-    ``basalseis._numba`` loads TBB at import; a parallel kernel launched
-    before that (in the user's own code) may already have fixed OpenMP."""
-    if not _numba.TBB:
-        return False
-    try:
-        return numba.threading_layer() == "tbb"
-    except ValueError:  # no parallel kernel has run yet: the first takes TBB
-        return True
+    Asking for the thread count starts Numba's threading layer, after which
+    ``numba.threading_layer()`` names the one it chose: TBB where
+    ``basalseis._numba`` loaded it (or a TBB the loader finds itself), unless
+    the user's configuration or a parallel kernel launched before basalseis
+    was imported fixed OpenMP."""
+    numba.get_num_threads()
+    return numba.threading_layer() == "tbb"
 
 
 def _vector3(name, value):
@@ -923,7 +922,7 @@ class System:
     def _threads(self):
         """Threads this system runs on: all of Numba's, or one for small systems."""
         if _on_tbb():
-            smallest = PARALLEL_MIN_PARTICLES_TBB
+            smallest = PARALLEL_MIN_PARTICLES_TBB  # OpenMP's spin setting does not apply
         elif _numba.SPIN:
             smallest = PARALLEL_MIN_PARTICLES_SPIN
         else:
