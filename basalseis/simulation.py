@@ -392,6 +392,30 @@ RUNUP_CHECKPOINT_INTERVAL = 60.0
 _RUNUP_INFO = ("plate_mass", "plate_damping", "plate_resonance_prominence")
 
 
+def _set_up(scene):
+    """Step 1 of the module doc: build, settle, then the top plate (shear cell) or
+    the destabilising tilt and the chute's angle."""
+    sim, info = build(scene)
+    _settle(scene, sim, info)
+    if isinstance(scene, ShearCell):
+        top = add_top_plate(scene, sim, info)
+        mass = len(top) * scene.material.mass
+        damping = scene.plate_damping * 2.0 * math.sqrt(plate_stiffness(scene) * mass)
+        sim.set_top_plate(top, velocity_x=scene.wall_velocity, pressure=scene.pressure,
+                          mass=mass, damping=damping, damping_time=plate_damping_time(scene, mass))
+        info["plate_mass"], info["plate_damping"] = mass, damping
+        if scene.fluid is not None:
+            # packed dry, flooded now: the fluid covers every grain and both plates
+            sim.set_fluid(scene.fluid)
+    else:
+        tilt = math.radians(scene.destabilise_angle)
+        sim.gravity = (9.81 * math.sin(tilt), -9.81 * math.cos(tilt), 0.0)
+        sim.run(duration=_block_duration(scene, sim))
+        theta = math.radians(scene.angle)
+        sim.gravity = (9.81 * math.sin(theta), -9.81 * math.cos(theta), 0.0)
+    return sim, info
+
+
 def _rebuild(scene):
     """A system built as :func:`prepare` builds it, for a saved state to be loaded into."""
     sim, info = build(scene)
@@ -548,25 +572,7 @@ def prepare(scene, progress=False, steady_tolerance=0.05, max_blocks=20, min_blo
     if loaded is not None:
         sim, info, run, partial = loaded
     else:
-        sim, info = build(scene)
-        _settle(scene, sim, info)
-        if shear:
-            top = add_top_plate(scene, sim, info)
-            mass = len(top) * scene.material.mass
-            damping = scene.plate_damping * 2.0 * math.sqrt(plate_stiffness(scene) * mass)
-            sim.set_top_plate(top, velocity_x=scene.wall_velocity, pressure=scene.pressure,
-                              mass=mass, damping=damping,
-                              damping_time=plate_damping_time(scene, mass))
-            info["plate_mass"], info["plate_damping"] = mass, damping
-            if scene.fluid is not None:
-                # packed dry, flooded now: the fluid covers every grain and both plates
-                sim.set_fluid(scene.fluid)
-        else:
-            tilt = math.radians(scene.destabilise_angle)
-            sim.gravity = (9.81 * math.sin(tilt), -9.81 * math.cos(tilt), 0.0)
-            sim.run(duration=_block_duration(scene, sim))
-            theta = math.radians(scene.angle)
-            sim.gravity = (9.81 * math.sin(theta), -9.81 * math.cos(theta), 0.0)
+        sim, info = _set_up(scene)
         run = {"blocks": 0, "block": _block_duration(scene, sim), "tuned": False, "prev": None}
         partial = None
         if saver is not None:
