@@ -79,7 +79,7 @@ def _load_tbb():
     here first (``RTLD_GLOBAL``) lets Numba's ``tbbpool`` link against it.
     Nothing is loaded when ``NUMBA_THREADING_LAYER`` names another layer or
     the ``tbb`` package is missing (then OpenMP runs, as before).  Why TBB:
-    README, "Shared cores".
+    README, "Threading layer (TBB)".
     """
     if os.environ.get("NUMBA_THREADING_LAYER", "default").lower() in ("omp", "workqueue"):
         return None
