@@ -98,3 +98,7 @@ def test_tutorial_runs(path, workdir, request):
         assert (workdir / "tutorial_output" / "shear_cell.nc").is_file()
     if path.stem in NEEDS_TABLE:
         assert "Lambda and f_mean: I =" in result.stdout
+    if path.stem == "07_long_runs_and_resume":
+        # killed with only the run-up's checkpoint; resumed, the record holds every sample
+        assert "left beside long_run.nc: ['long_run.nc.runup.npz']" in result.stdout
+        assert "resumed in" in result.stdout and "run-up checkpoint left: False" in result.stdout
