@@ -620,8 +620,8 @@ def trend(log_inertial, values, grid, *, bandwidth=None, min_scatter=0.02):
     grid : array_like, shape (g,)
         log10 I where the trend is wanted.
     bandwidth : float, optional
-        h in decades of I; default the larger of 0.1 and 0.6 times the median
-        spacing of the rows' distinct log10 I (to 0.05 decade).
+        h in decades of I; default :func:`trend_bandwidth` (0.6 times the rows'
+        spacing, or their clusters' spacing, and at least 0.1).
     min_scatter : float
         Smallest scatter (decades of the metric); default 0.02 (5 %).
 
@@ -653,9 +653,20 @@ def trend(log_inertial, values, grid, *, bandwidth=None, min_scatter=0.02):
 
 def trend_bandwidth(log_inertial):
     """:func:`trend`'s default kernel width h (decades): the larger of 0.1 and 0.6 times the
-    median spacing of the rows' distinct log10 I (those within 0.05 decade counted once)."""
+    median distance from a row's log10 I to the second-nearest other one (rows within 0.05
+    decade counted once).
+
+    On evenly spaced rows that is 0.6 times their spacing. On rows that come in clusters
+    (two grain sizes at nearly the same I, say) it is 0.6 times the spacing of the
+    clusters, so that every local fit sees at least two clusters: a width set by the
+    spacing within a cluster would fit a line through one cluster alone and extrapolate
+    its slope into the gap beside it (the first rough-plate table of 2026-12-17 showed
+    that as spurious peaks of f_mean tau_p between its clusters at I = 3e-4 and 1.3e-3)."""
     distinct = np.unique(np.round(np.asarray(log_inertial, dtype=np.float64) / 0.05)) * 0.05
-    return max(0.1, 0.6 * float(np.median(np.diff(distinct)))) if distinct.size > 1 else 0.1
+    if distinct.size < 3:
+        return 0.1 if distinct.size < 2 else max(0.1, 0.6 * float(distinct[1] - distinct[0]))
+    distance = np.sort(np.abs(distinct[:, None] - distinct[None, :]), axis=1)
+    return max(0.1, 0.6 * float(np.median(distance[:, 2])))
 
 
 def window_variance(window):

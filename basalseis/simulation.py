@@ -483,23 +483,12 @@ class _RunUpCheckpoint:
         try:
             with np.load(self.path, allow_pickle=False) as stored:
                 saved = dict(stored)
-            # files of the first version (2026-12-17) hold the particle count and the
-            # block length instead of the key; they are checked on those alone
-            key = str(saved["_runup_key"]) if "_runup_key" in saved else None
-            legacy = (int(saved["_runup_n_particles"]), float(saved["_runup_block"])) \
-                if key is None else None
+            key = str(saved["_runup_key"])
         except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
             warnings.warn(f"run-up checkpoint {self.path} is unreadable ({exc}); starting the "
                           f"run-up again", RuntimeWarning, stacklevel=4)
             return None
-        if key is None:
-            sim, info = _rebuild(scene)
-            if legacy != (sim.n_particles, _block_duration(scene, sim)):
-                raise ValueError(f"run-up checkpoint {self.path}: {legacy[0]} particles and "
-                                 f"blocks of {legacy[1]:.6g} s, the scene builds "
-                                 f"{sim.n_particles} and {_block_duration(scene, sim):.6g} s; "
-                                 f"it belongs to another scene (delete it to start again)")
-        elif key != self.key:
+        if key != self.key:
             mine, theirs = json.loads(self.key), json.loads(key)
             differ = sorted(k for k in set(mine["scene"]) | set(theirs["scene"])
                             if mine["scene"].get(k) != theirs["scene"].get(k))
@@ -508,8 +497,7 @@ class _RunUpCheckpoint:
             raise ValueError(f"run-up checkpoint {self.path} belongs to another scene or other "
                              f"stationarity settings (they differ in: {', '.join(differ)}); "
                              f"delete it to start the run-up again")
-        else:
-            sim, info = _rebuild(scene)
+        sim, info = _rebuild(scene)
         sim.set_state({k: v for k, v in saved.items() if not k.startswith("_runup_")})
         for name, value in zip(_RUNUP_INFO, saved["_runup_info"]):
             if math.isfinite(value):

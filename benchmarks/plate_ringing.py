@@ -4,6 +4,7 @@ Usage::
 
     python benchmarks/plate_ringing.py                       # 8 d x 8 d x 10 d, V = 0.138 m/s, seeds 1, 2
     python benchmarks/plate_ringing.py --velocity 0.0414 --seeds 1 --record 0.4
+    python benchmarks/plate_ringing.py --relief 0.5                 # the plate before 2026-12-17
 
 For each seed the cell is prepared (``basalseis.simulation.prepare``, one
 shear block, dt = t_col / ``--dt-factor``), then the top plate's height and
@@ -19,9 +20,11 @@ plate-normal velocity v_y are recorded for ``--record`` seconds at
 * the fraction of v_y's variance in that band, and the plate height's
   standard deviation in diameters (dominated by slow dilation, not the mode).
 
-Measured 2026-12-16 (dt = t_col/10, 0.4 s records; README, "Scenes and the force
-plate"): seed 1 peak 1040 Hz, FWHM 100 Hz, Q 10, autocorrelation 1/e after 2.7
-periods; seed 2 940 Hz, 120 Hz, Q 8, 2.5 periods.  About 90 s per seed.
+Measured at V = 0.138 m/s (dt = t_col/10, 0.4 s records; README, "Scenes and the
+force plate"), on relief 0.5 (2026-12-16): seed 1 peak 1040 Hz, FWHM 100 Hz, Q 10,
+autocorrelation 1/e after 2.7 periods; seed 2 940 Hz, 120 Hz, Q 8, 2.5 periods.  On
+the default relief 0.8 (2026-12-17): seed 1 980 Hz, 80 Hz, Q 12, 2.6 periods; seed 2
+880 Hz, 80 Hz, Q 11, 1.8 periods.  About 50-90 s per seed.
 """
 import argparse
 import time
@@ -66,7 +69,10 @@ def main(argv=None):
     ap.add_argument("--dt-factor", type=float, default=10.0)
     ap.add_argument("--size", type=int, default=8, help="cell size along x and z [d]")
     ap.add_argument("--height", type=float, default=10.0, help="bed height [d]")
+    ap.add_argument("--relief", type=float, default=None,
+                    help="plate_relief of both plates [d] (default: the scenes' default)")
     args = ap.parse_args(argv)
+    options = {} if args.relief is None else {"plate_relief": args.relief}
     warnings.simplefilter("ignore")
     print("| seed | peak (Hz) | FWHM (Hz) | Q | peak / median | 1/e decay (ms) | periods "
           "| share of v_y variance | height std (d) | wall s |")
@@ -74,7 +80,10 @@ def main(argv=None):
     for seed in (int(s) for s in args.seeds.split(",")):
         t0 = time.perf_counter()
         cell = shear_cell(size=(args.size, args.size), height=args.height,
-                          wall_velocity=args.velocity, seed=seed, dt_factor=args.dt_factor)
+                          wall_velocity=args.velocity, seed=seed, dt_factor=args.dt_factor, **options)
+        if seed == int(args.seeds.split(",")[0]):
+            print(f"(plate_relief {cell.plate_relief} d, V {args.velocity} m/s, "
+                  f"{args.size} d x {args.size} d x {args.height:g} d)")
         sim, _ = prepare(cell, max_blocks=1)
         steps = 10
         rec = sim.record(int(args.record / (steps * sim.dt)), steps)

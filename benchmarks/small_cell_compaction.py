@@ -35,7 +35,9 @@ def main():
     parser.add_argument("--size", type=int, default=8, help="cell size along x and z [d]")
     parser.add_argument("--height", type=float, default=10.0, help="bed height [d]")
     parser.add_argument("--seed", type=int, default=3)
-    parser.add_argument("--relief", type=float, default=0.5, help="plate_relief of the force plate [d]")
+    parser.add_argument("--relief", type=float, default=0.5,
+                        help="plate_relief of the force plate [d] (default 0.5, the plate of the README's "
+                             "detached_fraction runs; the scenes' default is 0.8)")
     args = parser.parse_args()
     warnings.simplefilter("ignore", SmallDomainWarning)
     cell = shear_cell(size=(args.size, args.size), height=args.height, wall_velocity=args.velocity,

@@ -1,8 +1,9 @@
 """Round trip of the inverse from synthetic seismograms of held-out DEM runs.
 
 For every finished shear-cell run of the given sweep stores (default: the
-held-out shear cells of the quick regime table, 5 mm and 0.5 mm, and the
-quasi-static one), it
+held-out shear cells of the shipped quick regime table, 5 mm and 0.5 mm, and
+the quasi-static one, all on the default plate of relief 0.8 d; the relief-0.5
+table's holdouts are the stores without ``_rough``), it
 
 1. upscales the plate's normal force to a footprint of ``--footprint`` m^2
    (``basalseis.upscale.field_force``, uncorrelated forcing, seed Eq. P_sc);
@@ -32,9 +33,9 @@ import warnings
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-STORES = [ROOT / "scenes/sweeps/regime_table_quick_holdout",
-          ROOT / "scenes/sweeps/regime_table_quick_05mm_holdout",
-          ROOT / "scenes/sweeps/regime_table_quick_qs_holdout"]
+STORES = [ROOT / "scenes/sweeps/regime_table_quick_rough_holdout",
+          ROOT / "scenes/sweeps/regime_table_quick_05mm_rough_holdout",
+          ROOT / "scenes/sweeps/regime_table_quick_qs_rough_holdout"]
 
 
 def main():

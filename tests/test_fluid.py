@@ -323,8 +323,9 @@ def test_submerged_cell_at_rest_records_pressure_and_buoyant_weight():
     blocks are 200 t_col = 12 ms at rest): the top plate sinks by about
     0.01 d per 20 ms at first, and while it does, the fluid flowing up
     through the bed carries part of the grains' weight (excess pore
-    pressure). So the plate reads 2-4 % low in the first 20 ms (measured
-    0.982 and 0.961 of P A + W_b on two builds whose round-off differs) and
+    pressure). So the plate reads 2-4 % low in the first 20 ms (measured on
+    relief 0.5, the default plate until 2026-12-17: 0.982 and 0.961 of
+    P A + W_b on two builds whose round-off differs) and
     within 0.3 % of it after 0.1 s. The deficit goes with the sinking rate
     (1.8 % at 0.46 d/s), so the record is 0.2 s, the test first checks that
     the plate sank less than 0.02 d over the second half (a deficit below
@@ -472,7 +473,8 @@ def test_viscous_liquid_damps_the_force_of_small_grains():
     x 10 d, dt = t_col/10, at most two strain units), dry and in the 1e-2 Pa s
     liquid (St = 0.73), 20 ms at 1 MHz.  The power of F_y/<F_y> between 1 and
     30 kHz, where the dry force has its corner, must drop by at least 1.5x
-    (measured 2.5-3.5x with 0.1 s records, benchmarks/submerged_cells.py; a
+    (measured 2.5-3.5x with 0.1 s records on relief 0.5,
+    benchmarks/submerged_cells.py; a
     20 ms record and another stationarity history scatter the band power by
     tens of per cent, hence the margin).  About 5 minutes."""
     from basalseis import spectra

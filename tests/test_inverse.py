@@ -160,6 +160,29 @@ def test_round_trip_each_regime(table, inertial, d):
         assert est.regime_probability[regime_table.REGIMES.index(expected)] > 0.68
 
 
+def test_trend_width_follows_the_spacing_of_clustered_rows():
+    """Rows in pairs (two grain sizes at nearly the same I, 0.1 decade apart) in clusters
+    0.5 decade apart: the default kernel width is 0.6 times the distance to the next
+    cluster (0.4 decade), not 0.6 times the pairs' own spacing. Each pair's two values
+    differ by 0.1 decade, in alternating sense, so a line through one pair alone has a
+    slope of +-1 and, with a width set by the pairs, would overshoot into the gaps by
+    about 0.2 decade. The trend between two clusters stays within their values."""
+    centres = np.arange(-4.0, 0.01, 0.5)
+    x = np.concatenate([centres, centres + 0.1])
+    sign = np.where(np.arange(centres.size) % 2 == 0, 1.0, -1.0)
+    base = 0.2 * centres
+    y = np.concatenate([base - 0.05 * sign, base + 0.05 * sign])
+    assert regime_table.trend_bandwidth(x) == pytest.approx(0.24)
+    assert regime_table.trend_bandwidth(centres) == pytest.approx(0.3)  # evenly spaced
+    assert regime_table.trend_bandwidth(np.linspace(-4, 0, 41)) == pytest.approx(0.1)  # floor
+    grid = np.linspace(-4.0, 0.1, 411)
+    mean, _ = regime_table.trend(x, y, grid)
+    for lo, hi in zip(centres[:-1] + 0.1, centres[1:]):
+        inside = (grid > lo) & (grid < hi)
+        near = (x > lo - 0.15) & (x < hi + 0.15)
+        assert y[near].min() - 0.02 < mean[inside].min() and mean[inside].max() < y[near].max() + 0.02
+
+
 def test_lambda_alone_is_ambiguous_and_f_mean_resolves_it(table):
     """The table's Lambda trend rises, falls and rises again between I = 0.02 and 0.3; a
     Lambda there fits two or three I. The monotonic f_mean tau_p picks one."""
@@ -423,12 +446,13 @@ def test_shipped_table_round_trip_on_new_dem_runs(velocity):
     (I ~ 0.3, collisional). From the plate, I within a factor of 2 and the right regime;
     from a 5 Hz geophone 100 m away (250 Hz, 10-100 Hz, 4 m^2 footprint, the basal load
     P + bed weight as normal stress), the same or a flag that it cannot decide. The factor 2
-    is the issue's. Measured (2026-12-16): coarse-grained I = 0.038 and 0.30; plate 1.14x and
-    1.06x, trace 1.44x and 1.10x, all in their regime. The trace at V = 7 m/s is the
-    fragile one: over eight consecutive 0.2 s segments of a 1.6 s record of this cell the
-    trace gave 0.38x to 1.07x (one of seven decided estimates beyond 2x), and 0.6 s records
-    of seeds 2-4 gave 0.52x to 0.85x; compiled for a CPU without AVX-512
-    (NUMBA_CPU_NAME=haswell) this draw reads 1.93x. So a change of round-off can move it
+    is the issue's. Measured on the default plate (relief 0.8) and the table built on it
+    (2026-12-17): coarse-grained I = 0.054 and 0.31; plate 1.47x and 1.10x, trace 1.27x and
+    1.24x, all in their regime. The trace at V = 7 m/s is the fragile one: on the previous
+    plate and table (relief 0.5), over eight consecutive 0.2 s segments of a 1.6 s record of
+    this cell the trace gave 0.38x to 1.07x (one of seven decided estimates beyond 2x), 0.6 s
+    records of seeds 2-4 gave 0.52x to 0.85x, and compiled for a CPU without AVX-512
+    (NUMBA_CPU_NAME=haswell) this draw read 1.93x. So a change of round-off can move it
     across the bound (README, "From synthetic seismograms")."""
     try:
         tab = regime_table.load_table()
@@ -479,30 +503,41 @@ def test_sweep_files_of_the_table_read():
     assert not table_ids & held
 
 
-def test_quick_sweep_files_of_the_shipped_table_and_their_holdouts_are_disjoint():
+@pytest.mark.parametrize("suffix", ["_rough", ""])
+def test_quick_sweep_files_of_the_tables_and_their_holdouts_are_disjoint(suffix):
+    """The shipped table's sweeps (``*_rough*.toml``, plate_relief 0.8, since 2026-12-17)
+    and the previous table's (relief 0.5): each table's runs are not in its holdouts."""
     from pathlib import Path
 
     folder = Path(__file__).resolve().parent.parent / "scenes" / "sweeps"
-    table = {"regime_table_quick.toml": 7, "regime_table_quick_05mm.toml": 7, "regime_table_quick_chute.toml": 7,
+    table = {"regime_table_quick.toml": 7, "regime_table_quick_05mm.toml": 7,
+             "regime_table_quick_chute.toml": 11 if suffix else 7,
              "regime_table_quick_qs.toml": 2, "regime_table_quick_05mm_qs.toml": 2}
     held = {"regime_table_quick_holdout.toml": 3, "regime_table_quick_05mm_holdout.toml": 3,
             "regime_table_quick_chute_holdout.toml": 2, "regime_table_quick_qs_holdout.toml": 1}
+    rename = (lambda name: name.replace("_holdout", suffix + "_holdout") if "_holdout" in name
+              else name.replace(".toml", suffix + ".toml"))
+    table = {rename(k): n for k, n in table.items()}
+    held = {rename(k): n for k, n in held.items()}
     ids = {}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", scenes.SmallDomainWarning)
         for group in (table, held):
             for name, n in group.items():
                 settings = basalseis.sweep.read_sweep(folder / name)
-                assert len(settings["scenes"]) == n and settings["rheology"] is True
+                assert len(settings["scenes"]) == n and settings["rheology"] is True, name
+                relief = {c.plate_relief for c in settings["scenes"]}
+                assert relief == {0.8 if suffix else 0.5}, name
                 ids[name] = {basalseis.sweep.run_id(c) for c in settings["scenes"]}
     in_table = set().union(*(ids[name] for name in table))
     assert not in_table & set().union(*(ids[name] for name in held))
 
 
-def test_rough_sweep_files_are_the_shipped_ones_on_the_seed_roughness():
-    """scenes/sweeps/*_rough*.toml (the regime table on plate_relief 0.8, README) hold
-    the shipped quick sweeps' scenes and settings with only the plate and the store
-    changed (the chutes add angles up to 24 degrees), so the two tables compare."""
+def test_rough_sweep_files_are_the_previous_ones_on_the_seed_roughness():
+    """scenes/sweeps/*_rough*.toml (the shipped table, on plate_relief 0.8, README) hold
+    the previous table's quick sweeps' scenes and settings (relief 0.5) with only the
+    plate and the store changed (the chutes add angles up to 24 degrees), so the two
+    tables compare."""
     import dataclasses
     from pathlib import Path
 

@@ -418,8 +418,9 @@ def cell_run(tmp_path_factory):
     is still rigid (da Cruz et al. 2005), a unit of strain at a given I costs
     sqrt(10) fewer steps, and the flow starts up in ~(H/d)^2 I^2 / mu ~ 1
     strain unit.  dt_factor 10 (restitution 2.6 % low, README table) and at
-    most 4 stationarity blocks: the small cell's top plate keeps compacting
-    slowly (issue #3 xfail in test_scenes), so the test does not wait for it.
+    most 4 stationarity blocks, so the test does not wait for a slow creep of
+    the top plate (small cells on the smoother relief-0.5 plate compacted for
+    ~30 strain units; README, "Scenes and the force plate").
     """
     cell = shear_cell(size=(8, 8), height=10, wall_velocity=2.0, pressure=20e3, seed=3,
                       dt_factor=10)

@@ -93,32 +93,28 @@ def _plate_trend(ds):
 
 def test_top_plate_creep_stays_within_the_compaction_of_small_cells(small_run):
     """Once steady, the top plate of this 8 d cell moves by less than 0.2 d
-    over the 0.2 s record (8 strain units).
-
-    Small monodisperse cells keep compacting under shear: measured at V =
+    over the 0.2 s record (8 strain units): a bound for cells on a smoother
+    plate (``plate_relief=0.5``, the default until 2026-12-17), whose small
+    monodisperse beds keep compacting under shear.  Measured there at V =
     1.38 m/s (I ~ 0.15, dt = t_col/10, seeds 0-2) the bed compacts by 0.6-0.8 d
     over its first ~30 strain units, most of it after the 15th, long after
     the stationarity test has passed; the plate sank by 0.05-0.15 d over the
-    0.2 s recorded after passing.  0.2 d bounds that creep; a plate that
-    drifts or rings for another reason (a servo or integration fault) goes
-    well past it."""
+    0.2 s recorded after passing.  A plate that drifts or rings for another
+    reason (a servo or integration fault) goes well past 0.2 d."""
     cell, ds, _ = small_run
     assert abs(_plate_trend(ds)) < 0.2 * cell.diameter
 
 
-@pytest.mark.xfail(strict=False, reason="issue #3: small monodisperse cells compact for ~30 "
-                   "strain units after passing the stationarity test")
 def test_top_plate_does_not_drift(small_run):
     """The target of issue #3: once steady, the plate's trend over the record
-    stays below 0.05 d.  Whether this fixture meets it is a matter of its
-    chaotic trajectory: over three engine changes of 2026-12-13 (the same
-    physics, other round-off) it measured 0.025 d, then 0.10 d, then passed
-    again.  The compaction above is the cause, so this stays a known failure
-    until the small cells stop compacting.  On a plate of the seed's roughness
-    (``plate_relief=0.8``) they do: the plate moved -0.04 and -0.01 d over 30
-    strain units against -0.54 and -0.57 d on this one (README,
-    ``benchmarks/small_cell_compaction.py --relief``), and this test passed
-    with the default set to 0.8; the default waits on the regime table."""
+    stays below 0.05 d.  On the default plate (relief 0.8 d, the seed's
+    roughness) small cells do not crystallise: this fixture's plate moved
+    -0.005 d (2026-12-17), and over 30 strain units after the run-up cells of
+    this size moved -0.04 and -0.01 d, where on relief 0.5 they sank 0.54 and
+    0.57 d (README, ``benchmarks/small_cell_compaction.py --relief``).  On
+    relief 0.5 this test was a known failure whose outcome depended on the
+    chaotic trajectory (0.025 d, 0.10 d, then a pass, over three engine
+    changes of the same physics)."""
     cell, ds, _ = small_run
     assert abs(_plate_trend(ds)) < 0.05 * cell.diameter
 
@@ -404,9 +400,8 @@ def test_run_up_resumes_from_its_checkpoint(tmp_path, monkeypatch, kill_at):
 
 def test_run_up_checkpoint_of_another_scene_or_unreadable(tmp_path):
     """A run-up checkpoint written for another scene or other stationarity settings
-    is refused, naming what differs (a file of the first format, without that key, by
-    its particle count and block length); an unreadable one (a truncated file) is
-    reported and the run-up starts again."""
+    is refused, naming what differs; an unreadable one (a truncated file, or one
+    without the key) is reported and the run-up starts again."""
     from basalseis.simulation import _runup_key, _RunUpCheckpoint, prepare
 
     cell = shear_cell(size=(8, 8), height=10, wall_velocity=5.0, seed=1, dt_factor=10)
@@ -421,8 +416,8 @@ def test_run_up_checkpoint_of_another_scene_or_unreadable(tmp_path):
     with pytest.raises(ValueError, match=r"differ in: max_blocks, min_blocks\)"):
         _RunUpCheckpoint(path, 0.0, key).load(cell)
     np.savez(path, _runup_n_particles=np.array(3), _runup_block=np.array(0.01))
-    with pytest.raises(ValueError, match="3 particles and blocks of 0.01 s, the scene builds"):
-        _RunUpCheckpoint(path, 0.0, key).load(cell)
+    with pytest.warns(RuntimeWarning, match="unreadable.*_runup_key.*starting the run-up again"):
+        assert _RunUpCheckpoint(path, 0.0, key).load(cell) is None
     path.write_bytes(b"PK\x03\x04 not a whole file")
     with pytest.warns(RuntimeWarning, match="unreadable.*starting the run-up again"):
         assert _RunUpCheckpoint(path, 0.0, key).load(cell) is None
@@ -523,13 +518,17 @@ def test_steady_chute_force_balance():
     force = W cos(theta) and mean shear / normal = tan(theta), each within 3 %.
 
     8 d x 8 d x 20 d of 5 mm grains at 20 degrees on the default plate (relief
-    0.5 d), dt = t_col / 20, 0.5 s recorded at 2 kHz after the stationarity
-    test.  Measured over 1 s (four 0.25 s windows): F_y / (W cos) = 1.006
+    0.8 d, the seed's roughness), dt = t_col / 20, 0.5 s recorded at 2 kHz
+    after the stationarity test.  Measured (2026-12-17): steady after 3 blocks,
+    F_y / (W cos) = 1.010, F_x / F_y / tan = 1.006.  On the previous default
+    plate (relief 0.5), over 1 s (four 0.25 s windows): F_y / (W cos) = 1.006
     (windows within 3 %), F_x / F_y / tan = 0.981 (windows 0.963 to 1.006),
-    the grains at the plate creeping at 0.014 to 0.020 m/s.  At 22 and 24
-    degrees this bed accelerates (F_x / F_y 6 to 10 % below tan theta over
-    2 s), so 20 degrees is the steady case.  3 % is the issue's tolerance; the
-    0.5 s mean scatters by about 1.5 % (window spread / sqrt 2).  About five
+    the grains at the plate creeping at 0.014 to 0.020 m/s; at 22 and 24
+    degrees that bed accelerated (F_x / F_y 6 to 10 % below tan theta over
+    2 s).  On the rough plate the table's chute of seed 0 at 20 degrees did not
+    pass within 3 blocks (its neighbours at 19.5 and 20.5 did; README, "Chute
+    rows"); this one, seed 1, passes in its third of 4.  3 % is the issue's tolerance; the 0.5 s mean scatters by
+    about 1.5 % (window spread / sqrt 2).  About five
     minutes on one core: marked slow."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SmallDomainWarning)
