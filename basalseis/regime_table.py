@@ -294,9 +294,10 @@ def build_table(runs, *, component="force_y", bins_per_decade=BINS_PER_DECADE, i
     include_unsteady : bool or sequence of str
         Keep runs whose ``attrs["steady"]`` is 0 (they never passed the
         stationarity test): True for all, or the scene kinds whose unsteady
-        runs are kept (e.g. ``("shear_cell",)``: a shear cell that is still
-        compacting slowly is kept, a chute that is stopping or accelerating
-        is not); default False drops them all with a warning.
+        runs are kept (e.g. ``("shear_cell",)``: a fast shear cell still
+        starting up, whose momentum balance fails within its blocks, is kept
+        with its own coarse-grained I; a chute that is stopping or
+        accelerating is not); default False drops them all with a warning.
     blocks : int
         Blocks for the standard errors of :func:`basalseis.rheology`.
     source : str, optional
@@ -653,20 +654,26 @@ def trend(log_inertial, values, grid, *, bandwidth=None, min_scatter=0.02):
 
 def trend_bandwidth(log_inertial):
     """:func:`trend`'s default kernel width h (decades): the larger of 0.1 and 0.6 times the
-    median distance from a row's log10 I to the second-nearest other one (rows within 0.05
-    decade counted once).
+    median, over the rows, of the larger of a row's gaps to its two neighbours in log10 I.
 
-    On evenly spaced rows that is 0.6 times their spacing. On rows that come in clusters
-    (two grain sizes at nearly the same I, say) it is 0.6 times the spacing of the
-    clusters, so that every local fit sees at least two clusters: a width set by the
-    spacing within a cluster would fit a line through one cluster alone and extrapolate
-    its slope into the gap beside it (the first rough-plate table of 2026-12-17 showed
-    that as spurious peaks of f_mean tau_p between its clusters at I = 3e-4 and 1.3e-3)."""
-    distinct = np.unique(np.round(np.asarray(log_inertial, dtype=np.float64) / 0.05)) * 0.05
-    if distinct.size < 3:
-        return 0.1 if distinct.size < 2 else max(0.1, 0.6 * float(distinct[1] - distinct[0]))
-    distance = np.sort(np.abs(distinct[:, None] - distinct[None, :]), axis=1)
-    return max(0.1, 0.6 * float(np.median(distance[:, 2])))
+    Rows closer than 0.05 decade to the previous one (in sorted order) count as one, and
+    NaNs are ignored. On evenly spaced rows h is 0.6 times their spacing. On rows that come
+    in clusters (the grain sizes or seeds of a sweep at nearly the same I) it is about 0.6
+    times the spacing of the clusters, so that each local fit spans more than one cluster:
+    a width set by the spacing within a cluster fits a line through one cluster alone and
+    extrapolates its slope into the gap beside it. (With the width of the spacing within
+    the pairs, 0.12 decade, the first rough-plate table of 2026-12-17 showed a spurious
+    peak of f_mean tau_p at I = 3.7e-4, between its clusters at 2.7e-4 and 1.3e-3.)"""
+    x = np.sort(np.asarray(log_inertial, dtype=np.float64).ravel())
+    x = x[np.isfinite(x)]
+    if x.size < 2:
+        return 0.1
+    distinct = x[np.concatenate([[True], np.diff(x) >= 0.05])]
+    if distinct.size < 2:
+        return 0.1
+    gaps = np.diff(distinct)
+    widest = np.maximum(np.concatenate([gaps[:1], gaps]), np.concatenate([gaps, gaps[-1:]]))
+    return max(0.1, 0.6 * float(np.median(widest)))
 
 
 def window_variance(window):

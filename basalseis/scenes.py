@@ -10,8 +10,8 @@ Geometry (x streamwise, y up, z spanwise; periodic in x and z):
 
 * the **force plate** is a rough static layer of frozen grains of the flow's
   size on a square lattice with random heights (relief ``plate_relief`` d,
-  default 0.8: an RMS roughness of 0.60 d by :func:`surface_roughness`, the
-  seed's S_a ~ 0.6 d);
+  default 0.8: an RMS height S_q of 0.60 d by :func:`surface_roughness`; the
+  seed gives S_a ~ 0.6 d without defining it);
 * a shear cell has a rigid **top plate** of the same kind, mirrored, with
   ``detached_fraction`` of its sites carrying one more grain one diameter
   below (the seed's "particles detached downwards", which stop the flow from
@@ -80,8 +80,8 @@ class Scene:
     height: float = 20.0
     material: Material = None
     seed: int = 0
-    #: relief of the plates' grain centres [diameters]; 0.8 gives the seed's
-    #: roughness (0.60 d RMS, :func:`surface_roughness`; 0.5 until 2026-12-17)
+    #: relief of the plates' grain centres [diameters]; 0.8 gives an RMS height of
+    #: 0.60 d (:func:`surface_roughness`), the seed's S_a ~ 0.6 d (0.5 until 2026-12-17)
     plate_relief: float = 0.8
     tiles: tuple = (4, 4)
     dt_factor: float = 50.0

@@ -5,11 +5,13 @@ pair's effective mass, no friction) with velocity Verlet at dt = t_col / dt_fact
 They differ in the velocity the dashpot sees: LAMMPS' ``gran/hooke/history`` uses the
 half-step velocity v(t + dt/2) of its integrator, basalseis the velocity predicted at
 t + dt from the last accelerations (``basalseis.dem.engine``), which makes the
-restitution error second order in dt instead of first.  This script measures both:
+restitution error second order in dt.  LAMMPS' is first order from dt_factor ~50 on; at
+coarser steps its errors partly cancel, and at dt_factor 10 it is the more accurate of
+the two for e_n >= 0.3 (README, "Performance").  This script measures both:
 
 * 16 head-on pairs of 5 mm spheres (seed material, friction 0) at 2 m/s relative
   speed, their contact onsets spread evenly over a time step (``(k + 0.5) / 16``),
-  in one run per code, e_n in {0.05, 0.3, 0.6, 0.9}, dt_factor in {20, 50, 100, 200};
+  in one run per code, e_n in {0.05, 0.3, 0.6, 0.9}, dt_factor in {10, 20, 50, 100, 200};
 * the restitution is the mean of -v_rel(after) / v_rel(before) over the pairs.
 
 Printed: each code's relative error of e_n, and the dt_factor LAMMPS would need
@@ -42,7 +44,7 @@ DENSITY = 1050.0
 PAIRS = 16
 SPEED = 1.0  # each sphere's speed [m/s]; relative 2 m/s
 RESTITUTIONS = (0.05, 0.3, 0.6, 0.9)
-FACTORS = (20, 50, 100, 200)
+FACTORS = (10, 20, 50, 100, 200)
 
 
 def layout(dt):

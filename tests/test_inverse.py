@@ -161,26 +161,37 @@ def test_round_trip_each_regime(table, inertial, d):
 
 
 def test_trend_width_follows_the_spacing_of_clustered_rows():
-    """Rows in pairs (two grain sizes at nearly the same I, 0.1 decade apart) in clusters
-    0.5 decade apart: the default kernel width is 0.6 times the distance to the next
-    cluster (0.4 decade), not 0.6 times the pairs' own spacing. Each pair's two values
-    differ by 0.1 decade, in alternating sense, so a line through one pair alone has a
-    slope of +-1 and, with a width set by the pairs, would overshoot into the gaps by
-    about 0.2 decade. The trend between two clusters stays within their values."""
-    centres = np.arange(-4.0, 0.01, 0.5)
-    x = np.concatenate([centres, centres + 0.1])
-    sign = np.where(np.arange(centres.size) % 2 == 0, 1.0, -1.0)
-    base = 0.2 * centres
-    y = np.concatenate([base - 0.05 * sign, base + 0.05 * sign])
-    assert regime_table.trend_bandwidth(x) == pytest.approx(0.24)
-    assert regime_table.trend_bandwidth(centres) == pytest.approx(0.3)  # evenly spaced
+    """Rows in pairs (two grain sizes at nearly the same I, 0.03 decade apart, as in the
+    shipped table) in clusters 0.6 decade apart: the default kernel width is 0.6 times the
+    clusters' spacing (0.36), as for evenly spaced rows at any count, and NaNs are
+    ignored. Each pair's two values differ by 0.04 decade, in alternating sense, so a line
+    through one pair alone is steep: with a width of the order of the pairs' spacing
+    (0.12 decade, what the old rule gave the shipped table) the trend overshoots the
+    neighbouring rows by 0.07 decade between the clusters; with the default it stays
+    within their values."""
+    for n in (2, 3, 4, 9):
+        assert regime_table.trend_bandwidth(0.5 * np.arange(n)) == pytest.approx(0.3)
+    assert regime_table.trend_bandwidth([0.0, 0.5, 1.0, np.nan]) == pytest.approx(0.3)
     assert regime_table.trend_bandwidth(np.linspace(-4, 0, 41)) == pytest.approx(0.1)  # floor
-    grid = np.linspace(-4.0, 0.1, 411)
-    mean, _ = regime_table.trend(x, y, grid)
-    for lo, hi in zip(centres[:-1] + 0.1, centres[1:]):
-        inside = (grid > lo) & (grid < hi)
-        near = (x > lo - 0.15) & (x < hi + 0.15)
-        assert y[near].min() - 0.02 < mean[inside].min() and mean[inside].max() < y[near].max() + 0.02
+    centres = np.arange(-4.0, 0.01, 0.6)
+    x = np.concatenate([centres, centres + 0.03])
+    sign = np.where(np.arange(centres.size) % 2 == 0, 1.0, -1.0)
+    base = 0.02 * centres
+    y = np.concatenate([base - 0.02 * sign, base + 0.02 * sign])
+    assert regime_table.trend_bandwidth(x) == pytest.approx(0.36)
+    grid = np.linspace(-4.0, centres[-1] + 0.03, 500)
+
+    def excursion(bandwidth):
+        mean, _ = regime_table.trend(x, y, grid, bandwidth=bandwidth)
+        worst = 0.0
+        for lo, hi in zip(centres[:-1] + 0.03, centres[1:]):
+            inside = (grid > lo) & (grid < hi)
+            near = (x > lo - 0.1) & (x < hi + 0.1)
+            worst = max(worst, mean[inside].max() - y[near].max(), y[near].min() - mean[inside].min())
+        return worst
+
+    assert excursion(None) < 0.005
+    assert excursion(0.12) > 0.05  # the failure the default width avoids
 
 
 def test_lambda_alone_is_ambiguous_and_f_mean_resolves_it(table):
@@ -442,7 +453,7 @@ def test_shipped_table_round_trip_on_new_dem_runs(velocity):
     """Real DEM runs that are not in the shipped table: the table's small 5 mm shear cell
     (8 d x 8 d x 10 d, 2000 Pa, dt = t_col/10, at most 3 strain units to the steady state,
     0.2 s at 100 kHz, coarse-grained), with another seed (2) and wall velocities between
-    the table's rows: V = 0.7 m/s (coarse-grained I ~ 0.04, transitional) and 7 m/s
+    the table's rows: V = 0.7 m/s (coarse-grained I ~ 0.05, transitional) and 7 m/s
     (I ~ 0.3, collisional). From the plate, I within a factor of 2 and the right regime;
     from a 5 Hz geophone 100 m away (250 Hz, 10-100 Hz, 4 m^2 footprint, the basal load
     P + bed weight as normal stress), the same or a flag that it cannot decide. The factor 2

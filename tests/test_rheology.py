@@ -605,7 +605,10 @@ def test_mu_of_I_sweep(monkeypatch):
     * run-ups of ``SWEEP`` blocks; I = 1e-3 (one strain unit ~8 min here,
       ~10 needed) is left out.
 
-    Measured (2026-12-16, one core, 1262 s, run-ups forced): I = 0.0050, 0.0172,
+    Measured on the default plate (relief 0.8, 2026-12-17, 1546 s beside another job):
+    I = 0.0054, 0.0200, 0.060, 0.170, 0.325 give mu = 0.354, 0.374, 0.409, 0.474, 0.531,
+    Phi = 0.590 ... 0.538, Theta ~ I^1.51, the bulk shear stress the plate's within 3.3 %.
+    On relief 0.5 (2026-12-16, one core, 1262 s, run-ups forced): I = 0.0050, 0.0172,
     0.057, 0.157, 0.311 give mu = 0.352, 0.365, 0.402, 0.461, 0.537 (GDR MiDi
     0.386, 0.397, 0.426, 0.476, 0.520), Phi = 0.592, 0.589, 0.580, 0.564, 0.540
     (Phi_c = 0.591, a = 0.17), Theta = 5.4e-5 ... 2.8e-2 ~ I^1.51; the bulk
