@@ -222,7 +222,8 @@ def test_fast_start_up_fails_the_momentum_balance(monkeypatch):
     """An 8 d x 8 d x 10 d cell started at 5 m/s needs at least
     rho Phi V^2 / (2 mu P) ~ 10 strain units to bring its bed up to speed.
     Over its first 8 blocks every comparison fails the momentum balance (the
-    top plate pulls 0.4-1.8 F_x harder than the force plate holds, measured),
+    top plate pulls 0.4-1.8 F_x harder than the force plate holds, measured on
+    relief 0.5, the default plate until 2026-12-17),
     while in some of them the forces, the height and its trend pass: there
     only the momentum balance holds the run-up.  The momentum the monitor
     reads changes by the net force on the grains: over 400 steps by minus the
@@ -430,10 +431,11 @@ def test_run_up_checkpoint_of_another_scene_or_unreadable(tmp_path):
 def test_plate_absorber_damps_the_plate_ringing():
     """An 8 d cell at I ~ 1e-2 (V = 0.138 m/s): the free plate rings on the
     bed near 1-2 kHz, its velocity spectrum peaking tens of times above the
-    band's median (measured: 220-380 at dt = t_col/10 after one block).  The
+    band's median (measured on relief 0.5, the default plate until 2026-12-17:
+    220-380 at dt = t_col/10 after one block).  The
     absorber is tuned to the measured peak; from the same state, its plate's
     velocity power in 0.67-1.5 times the tuned frequency is lower than the
-    free plate's.  Measured over 0.1 s records: 2.8x and 1.8x in two
+    free plate's.  Measured over 0.1 s records (relief 0.5): 2.8x and 1.8x in two
     realisations (the same engine up to round-off, whose trajectories part
     within a block; the largest bin's ratio scattered more, 2.0-4.6x, so the
     band's power is compared).  An absorber that did nothing would give
@@ -517,24 +519,26 @@ def test_steady_chute_force_balance():
     """A chute in steady state carries its bed's weight: mean basal normal
     force = W cos(theta) and mean shear / normal = tan(theta), each within 3 %.
 
-    8 d x 8 d x 20 d of 5 mm grains at 20 degrees on the default plate (relief
-    0.8 d, the seed's roughness), dt = t_col / 20, 0.5 s recorded at 2 kHz
-    after the stationarity test.  Measured (2026-12-17): steady after 3 blocks,
-    F_y / (W cos) = 1.010, F_x / F_y / tan = 1.006.  On the previous default
-    plate (relief 0.5), over 1 s (four 0.25 s windows): F_y / (W cos) = 1.006
-    (windows within 3 %), F_x / F_y / tan = 0.981 (windows 0.963 to 1.006),
-    the grains at the plate creeping at 0.014 to 0.020 m/s; at 22 and 24
-    degrees that bed accelerated (F_x / F_y 6 to 10 % below tan theta over
-    2 s).  On the rough plate the table's chute of seed 0 at 20 degrees did not
-    pass within 3 blocks (its neighbours at 19.5 and 20.5 did; README, "Chute
-    rows"); this one, seed 1, passes in its third of 4.  3 % is the issue's tolerance; the 0.5 s mean scatters by
-    about 1.5 % (window spread / sqrt 2).  About five
-    minutes on one core: marked slow."""
+    8 d x 8 d x 20 d of 5 mm grains at 21 degrees on the default plate (relief
+    0.8 d, the seed's roughness), seed 1, dt = t_col / 20, 0.5 s recorded at
+    2 kHz after the stationarity test (at most 4 blocks).  21 degrees is inside
+    the rough plate's steady window of 19.5-23.5 degrees, and the table's chute
+    of seed 0 passed there too (README, "Chute rows").  Measured (2026-12-17):
+    steady after 2 blocks, F_y / (W cos) = 0.992, F_x / F_y / tan = 0.994.  At
+    20 degrees this chute passed in its third block (1.010, 1.006) and at 20.5
+    not within 4 (1.004, 1.006), while the table's seed-0 chute did the
+    opposite, so the window's inside is patchy at this size and 21 is the
+    safer angle.  On the previous default plate (relief 0.5) the test ran at
+    20 degrees: over 1 s (four 0.25 s windows) F_y / (W cos) = 1.006 (windows
+    within 3 %) and F_x / F_y / tan = 0.981 (windows 0.963 to 1.006); at 22 and
+    24 degrees that bed accelerated (F_x / F_y 6 to 10 % below tan theta over
+    2 s).  3 % is the issue's tolerance; the 0.5 s mean scatters by about
+    1.5 % (window spread / sqrt 2).  A few minutes on one core: marked slow."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SmallDomainWarning)
-        chute = inclined_chute(size=(8, 8), height=20, angle=20.0, seed=1, dt_factor=20)
+        chute = inclined_chute(size=(8, 8), height=20, angle=21.0, seed=1, dt_factor=20)
     ds = simulate(chute, duration=0.5, sample_rate=2e3, max_blocks=4)
-    theta = np.radians(20.0)
+    theta = np.radians(21.0)
     weight = ds.attrs["n_grains"] * chute.material.mass * 9.81
     fx, fy = float(ds["force_x"].mean()), float(ds["force_y"].mean())
     assert fy == pytest.approx(weight * np.cos(theta), rel=0.03)
