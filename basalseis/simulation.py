@@ -76,9 +76,9 @@ Steps (seed: Simulation Setup, Wall Analyses):
    8 d x 10 d cell (5 mm grains, 2000 Pa) passes after 3 blocks at I ~ 0.015
    and after 3-8 at I ~ 0.15 (the old test: 14-15, and 6, 8 or not within
    20).  On the relief-0.5 plate (the default until 2026-12-17) such a small
-   monodisperse bed then crystallises: it compacts by 0.6-0.8 d over its first 25-30 strain units, most of it after the test
-   has passed.  What the last comparison saw is stored as attributes:
-   ``steady_quantities``, ``steady_difference``, ``steady_stderr``,
+   monodisperse bed then crystallises: it compacts by 0.6-0.8 d over its
+   first 25-30 strain units, most of it after the test has passed.  What the
+   last comparison saw is stored as attributes: ``steady_quantities``, ``steady_difference``, ``steady_stderr``,
    ``steady_limit`` (per quantity, SI units), ``steady_trend``,
    ``steady_trend_stderr``, ``steady_trend_limit`` (per block),
    ``steady_tolerance``, ``steady_sigmas``, ``steady_sub_blocks``, and the
