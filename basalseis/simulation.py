@@ -78,8 +78,8 @@ Steps (seed: Simulation Setup, Wall Analyses):
    20).  On the relief-0.5 plate (the default until 2026-12-17) such a small
    monodisperse bed then crystallises: it compacts by 0.6-0.8 d over its
    first 25-30 strain units, most of it after the test has passed.  What the
-   last comparison saw is stored as attributes: ``steady_quantities``, ``steady_difference``, ``steady_stderr``,
-   ``steady_limit`` (per quantity, SI units), ``steady_trend``,
+   last comparison saw is stored as attributes: ``steady_quantities``,
+   ``steady_difference``, ``steady_stderr``, ``steady_limit`` (per quantity, SI units), ``steady_trend``,
    ``steady_trend_stderr``, ``steady_trend_limit`` (per block),
    ``steady_tolerance``, ``steady_sigmas``, ``steady_sub_blocks``, and the
    number of blocks, ``steady_blocks``. After ``max_blocks`` blocks without
