@@ -79,8 +79,9 @@ Steps (seed: Simulation Setup, Wall Analyses):
    monodisperse bed then crystallises: it compacts by 0.6-0.8 d over its
    first 25-30 strain units, most of it after the test has passed.  What the
    last comparison saw is stored as attributes: ``steady_quantities``,
-   ``steady_difference``, ``steady_stderr``, ``steady_limit`` (per quantity, SI units), ``steady_trend``,
-   ``steady_trend_stderr``, ``steady_trend_limit`` (per block),
+   ``steady_difference``, ``steady_stderr``, ``steady_limit`` (per quantity,
+   SI units), ``steady_trend``, ``steady_trend_stderr``, ``steady_trend_limit``
+   (per block),
    ``steady_tolerance``, ``steady_sigmas``, ``steady_sub_blocks``, and the
    number of blocks, ``steady_blocks``. After ``max_blocks`` blocks without
    passing, a ``SteadyStateWarning`` naming what failed is issued and
