@@ -661,8 +661,8 @@ def trend_bandwidth(log_inertial):
     in clusters (the grain sizes or seeds of a sweep at nearly the same I) it is about 0.6
     times the spacing of the clusters, so that each local fit spans more than one cluster:
     a width set by the spacing within a cluster fits a line through one cluster alone and
-    extrapolates its slope into the gap beside it. (With the width of the spacing within
-    the pairs, 0.12 decade, the first rough-plate table of 2026-12-17 showed a spurious
+    extrapolates its slope into the gap beside it. (With the first rule's width, 0.6 times
+    the median spacing of distinct rows, 0.12 decade, the first rough-plate table of 2026-12-17 showed a spurious
     peak of f_mean tau_p at I = 3.7e-4, between its clusters at 2.7e-4 and 1.3e-3.)"""
     x = np.sort(np.asarray(log_inertial, dtype=np.float64).ravel())
     x = x[np.isfinite(x)]

@@ -161,12 +161,13 @@ def test_round_trip_each_regime(table, inertial, d):
 
 
 def test_trend_width_follows_the_spacing_of_clustered_rows():
-    """Rows in pairs (two grain sizes at nearly the same I, 0.03 decade apart, as in the
-    shipped table) in clusters 0.6 decade apart: the default kernel width is 0.6 times the
+    """Rows in pairs (two grain sizes at nearly the same I, 0.03 decade apart, like some
+    of the shipped table's pairs) in clusters 0.6 decade apart: the default kernel width is 0.6 times the
     clusters' spacing (0.36), as for evenly spaced rows at any count, and NaNs are
     ignored. Each pair's two values differ by 0.04 decade, in alternating sense, so a line
     through one pair alone is steep: with a width of the order of the pairs' spacing
-    (0.12 decade, what the old rule gave the shipped table) the trend overshoots the
+    (0.12 decade, what the first rule, 0.6 times the median spacing of distinct rows, gave
+    the shipped table) the trend overshoots the
     neighbouring rows by 0.07 decade between the clusters; with the default it stays
     within their values."""
     for n in (2, 3, 4, 9):

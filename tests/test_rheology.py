@@ -1,7 +1,7 @@
 """Coarse-grained rheology: kernels, contact listing, consistency with the plates, mu(I).
 
 Default-suite tests use hand-built lattices and one small shear cell at a
-coarse time step; the mu(I) sweep is ``@pytest.mark.slow`` (21 minutes on
+coarse time step; the mu(I) sweep is ``@pytest.mark.slow`` (21-26 minutes on
 one core, skipped unless ``pytest --runslow``; see its docstring).
 """
 import math
@@ -584,7 +584,7 @@ def sweep_run(velocity, runup, strains, monkeypatch):
     return out, ds
 
 
-@pytest.mark.slow  # skipped unless --runslow (tests/conftest.py); 21 min on one core
+@pytest.mark.slow  # skipped unless --runslow (tests/conftest.py); 21-26 min on one core
 def test_mu_of_I_sweep(monkeypatch):
     """mu(I), Phi(I), Theta(I) of five dry shear cells: the published dense-flow trends.
 

@@ -26,7 +26,9 @@ def bumpy_plate(length_x, length_z, diameter, y=None, relief=0.5, seed=0):
     relief : float
         Heights are uniform in ``y +- relief * diameter / 2`` (dimensionless).
         With the default 0.5 and spacing ~d the surface felt by a grain of the
-        same size has a peak-to-valley relief of about one diameter.
+        same size has a peak-to-valley relief of about one diameter.  (The
+        scenes pass their own ``plate_relief``, default 0.8: the seed's
+        roughness; this default is the DEM core's settling tests'.)
     seed : int or numpy.random.Generator
         Random seed.
 
