@@ -21,6 +21,7 @@ _LAZY = {
     "scenes": ("basalseis.scenes", None),
     "simulation": ("basalseis.simulation", None),
     "simulate": ("basalseis.simulation", "simulate"),
+    "runup": ("basalseis.runup", None),
     "seismic": ("basalseis.seismic", None),
     # the module is callable: basalseis.rheology(ds) == basalseis.rheology.rheology(ds)
     "rheology": ("basalseis.rheology", None),

@@ -244,11 +244,11 @@ def shear_cell(diameter=0.005, wall_velocity=1.0, pressure=2000.0, size=SEED_SIZ
         rose about 50-fold in that cell.  Hence the default.
         ``plate_absorber`` (default 0, none): mass ratio mu of a tuned mass
         damper on the top plate, 0 to 1 (:mod:`basalseis.dem.plates`).  After
-        the first shear block :func:`basalseis.simulation.plate_resonance`
+        the first shear block :func:`basalseis.runup.plate_resonance`
         measures the plate's ringing frequency and
         :func:`tune_absorber` sets Den Hartog's tuning and damping for an
         absorber of ``mu`` times the mode's mass
-        (:func:`basalseis.simulation.modal_mass`).  It carries no static load
+        (:func:`basalseis.runup.modal_mass`).  It carries no static load
         and, unlike ``plate_damping``, no load far below the resonance.  It
         lowers the resonance, not removes it: the mode is the bed's own
         (see the README, "Scenes and the force plate").
@@ -402,7 +402,7 @@ def plate_stiffness(scene):
 
     ``kn (Lx Lz / d^2) / (H / d)``: Lx Lz/d^2 columns of H/d contacts in
     series.  Used to scale the top plate's damper (``plate_damping``) and as
-    the first estimate of its resonance (:func:`basalseis.simulation.plate_resonance`).
+    the first estimate of its resonance (:func:`basalseis.runup.plate_resonance`).
     It overestimates the real stiffness (a bed under 2 kPa has fewer load
     paths than that): the 8 d x 8 d x 10 d cell rings at about 1 kHz, not
     the 2.7 kHz this gives with a third of the bed's mass on the plate.
@@ -448,11 +448,11 @@ def tune_absorber(plate_mass, frequency, mass_ratio=0.2):
     Parameters
     ----------
     plate_mass : float
-        Modal mass M of the primary [kg], > 0: :func:`basalseis.simulation.modal_mass`,
+        Modal mass M of the primary [kg], > 0: :func:`basalseis.runup.modal_mass`,
         the top plate plus a third of the bed.
     frequency : float
         Natural frequency f_p of the plate's mode [Hz], > 0 (measured by
-        :func:`basalseis.simulation.plate_resonance`).
+        :func:`basalseis.runup.plate_resonance`).
     mass_ratio : float
         mu = m_a / M, > 0 (default 0.2).
 

@@ -285,7 +285,7 @@ def _resting_bed(fluid):
     """The 8 d x 8 d x 10 d shear-cell bed settled on its force plate, no top
     plate; softer contacts and dt = t_col/10 keep it cheap."""
     from basalseis.scenes import build
-    from basalseis.simulation import _settle
+    from basalseis.runup import _settle
 
     mat = basalseis.Material(0.005, RHO_P, kn=1e5)
     cell = shear_cell(size=(8, 8), height=10, material=mat, dt_factor=10, seed=2)

@@ -559,9 +559,9 @@ def polydisperse_build(scene):
 
 def sweep_run(velocity, runup, strains, monkeypatch):
     """One polydisperse dry shear cell of the sweep: (rheology Dataset, run Dataset)."""
-    import basalseis.simulation
+    import basalseis.runup
 
-    monkeypatch.setattr(basalseis.simulation, "build", polydisperse_build)
+    monkeypatch.setattr(basalseis.runup, "build", polydisperse_build)
     material = Material(D, RHO, friction=0.5)
     cell = shear_cell(diameter=D, size=(10, 10), height=20, wall_velocity=velocity,
                       pressure=10e3, material=material, seed=1, dt_factor=10)

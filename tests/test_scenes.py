@@ -6,9 +6,9 @@ import pytest
 
 import basalseis
 from basalseis.scenes import SmallDomainWarning, build, inclined_chute, shear_cell
-from basalseis.simulation import (HEIGHT_TOLERANCE, STEADY_SIGMAS, STEADY_SUB_BLOCKS,
-                                  SteadyStateWarning, _is_steady, _monitor, simulate,
-                                  steps_per_sample)
+from basalseis.runup import (HEIGHT_TOLERANCE, STEADY_SIGMAS, STEADY_SUB_BLOCKS,
+                             SteadyStateWarning, _is_steady, _monitor)
+from basalseis.simulation import simulate, steps_per_sample
 
 warnings.filterwarnings("ignore", category=SmallDomainWarning)
 
@@ -229,18 +229,18 @@ def test_fast_start_up_fails_the_momentum_balance(monkeypatch):
     reads changes by the net force on the grains: over 400 steps by minus the
     time integral of the contact forces on both plates (velocity Verlet's
     trapezoid, to round-off; gravity has no x part here)."""
-    import basalseis.simulation
-    from basalseis.simulation import prepare
+    import basalseis.runup
+    from basalseis.runup import prepare
 
     seen = []
-    steady_test = basalseis.simulation._is_steady
+    steady_test = basalseis.runup._is_steady
 
     def watched(*args, **kwargs):
         result = steady_test(*args, **kwargs)
         seen.append(result[1])
         return result
 
-    monkeypatch.setattr(basalseis.simulation, "_is_steady", watched)
+    monkeypatch.setattr(basalseis.runup, "_is_steady", watched)
     cell = shear_cell(size=(8, 8), height=10, wall_velocity=5.0, seed=1, dt_factor=10)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SmallDomainWarning)
@@ -355,7 +355,7 @@ def test_run_up_resumes_from_its_checkpoint(tmp_path, monkeypatch, kill_at):
     repeats no finished sub-block, and the run-up's file is gone once the
     record has its own checkpoint.  A new run (``resume=False``) first deletes
     an older run's checkpoint, which a later resume would otherwise take up."""
-    import basalseis.simulation as simulation
+    import basalseis.runup as run_up
 
     cell = shear_cell(size=(8, 8), height=10, wall_velocity=5.0, seed=1, dt_factor=10,
                       plate_absorber=0.2)
@@ -365,7 +365,7 @@ def test_run_up_resumes_from_its_checkpoint(tmp_path, monkeypatch, kill_at):
         full = simulate(cell, out=tmp_path / "full.nc", **options)
         out = tmp_path / "part.nc"
         runup = tmp_path / "part.nc.runup.npz"
-        save = simulation._RunUpCheckpoint.save
+        save = run_up._RunUpCheckpoint.save
         count = {"saves": 0, "samples": 0}
 
         def killing_save(self, sim, info, run, partial, force=False):
@@ -374,21 +374,21 @@ def test_run_up_resumes_from_its_checkpoint(tmp_path, monkeypatch, kill_at):
             if count["saves"] == kill_at:
                 raise _Killed
 
-        monkeypatch.setattr(simulation, "RUNUP_CHECKPOINT_INTERVAL", 0.0)
-        monkeypatch.setattr(simulation._RunUpCheckpoint, "save", killing_save)
+        monkeypatch.setattr(run_up, "RUNUP_CHECKPOINT_INTERVAL", 0.0)
+        monkeypatch.setattr(run_up._RunUpCheckpoint, "save", killing_save)
         stale = tmp_path / "part.nc.checkpoint.npz"  # an older run's: a new run deletes it
         stale.write_bytes(b"older")
         with pytest.raises(_Killed):
             simulate(cell, out=out, **options)
         assert runup.exists() and not out.exists() and not stale.exists()
-        monkeypatch.setattr(simulation._RunUpCheckpoint, "save", save)
-        monitor = simulation._monitor
+        monkeypatch.setattr(run_up._RunUpCheckpoint, "save", save)
+        monitor = run_up._monitor
 
         def counting_monitor(scene, sim, info, duration, partial=None, save=None):
             count["samples"] += 100 - (0 if partial is None else partial["k"])
             return monitor(scene, sim, info, duration, partial, save)
 
-        monkeypatch.setattr(simulation, "_monitor", counting_monitor)
+        monkeypatch.setattr(run_up, "_monitor", counting_monitor)
         resumed = simulate(cell, out=out, resume=True, **options)
     assert not runup.exists()
     assert count["samples"] == 200 - 10 * (kill_at - 1)  # what was done is not done again
@@ -403,7 +403,7 @@ def test_run_up_checkpoint_of_another_scene_or_unreadable(tmp_path):
     """A run-up checkpoint written for another scene or other stationarity settings
     is refused, naming what differs; an unreadable one (a truncated file, or one
     without the key) is reported and the run-up starts again."""
-    from basalseis.simulation import _runup_key, _RunUpCheckpoint, prepare
+    from basalseis.runup import _runup_key, _RunUpCheckpoint, prepare
 
     cell = shear_cell(size=(8, 8), height=10, wall_velocity=5.0, seed=1, dt_factor=10)
     other = shear_cell(size=(8, 8), height=10, wall_velocity=5.0, seed=1, dt_factor=10,
@@ -445,7 +445,7 @@ def test_plate_absorber_damps_the_plate_ringing():
     about 15 %, times two)."""
     from scipy import signal
 
-    from basalseis.simulation import modal_mass, prepare
+    from basalseis.runup import modal_mass, prepare
 
     cell = shear_cell(size=(8, 8), height=10, wall_velocity=0.138, seed=1, dt_factor=10,
                       plate_absorber=0.2)
@@ -475,12 +475,12 @@ def test_min_blocks_holds_the_run_up(monkeypatch):
     """With a stationarity test that always passes, prepare stops at the first
     comparison (2 blocks) unless min_blocks asks for more; bad values name the
     parameter."""
-    import basalseis.simulation
-    from basalseis.simulation import prepare
+    import basalseis.runup
+    from basalseis.runup import prepare
 
     cell = shear_cell(size=(8, 8), height=10, wall_velocity=5.0, seed=1, dt_factor=10)
-    steady_test = basalseis.simulation._is_steady
-    monkeypatch.setattr(basalseis.simulation, "_is_steady",
+    steady_test = basalseis.runup._is_steady
+    monkeypatch.setattr(basalseis.runup, "_is_steady",
                         lambda *args, **kwargs: (True, steady_test(*args, **kwargs)[1]))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SmallDomainWarning)
