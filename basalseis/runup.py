@@ -87,7 +87,8 @@ Steps 1 and 2 of a run (seed: Simulation Setup, Wall Analyses):
    passing, a ``SteadyStateWarning`` naming what failed is issued and
    recording starts anyway (``ds.attrs["steady"] = 0``).
 
-Step 3, the recording, is :func:`basalseis.simulate`'s (:mod:`basalseis.simulation`).
+Steps 3-5 (the recording, its checkpoints, the rheology snapshots) are
+:func:`basalseis.simulate`'s (:mod:`basalseis.simulation`).
 """
 import json
 import math
@@ -490,7 +491,7 @@ def prepare(scene, progress=False, steady_tolerance=0.05, max_blocks=20, min_blo
     """Build a scene and bring it to a steady state (steps 1-2 of the module doc).
 
     ``min_blocks`` blocks are sheared before a passed stationarity test may end
-    the preparation (see :func:`simulate`).
+    the preparation (see :func:`basalseis.simulate`).
 
     With ``checkpoint`` (a file name), the run-up's state is saved there as it
     goes: once the set-up (settling, the top plate or the chute's tilt) is
@@ -507,7 +508,7 @@ def prepare(scene, progress=False, steady_tolerance=0.05, max_blocks=20, min_blo
     written for the same scene and the same ``steady_tolerance``,
     ``max_blocks`` and ``min_blocks`` (else ``ValueError``, naming what
     differs); an unreadable one is reported (``RuntimeWarning``) and the
-    run-up starts again.  The file is left in place; :func:`simulate`
+    run-up starts again.  The file is left in place; :func:`basalseis.simulate`
     deletes it once the record has its own checkpoint.
 
     Returns

@@ -32,8 +32,8 @@ Steps (seed: Simulation Setup, Wall Analyses):
    record, bit for bit on the same thread count, as an uninterrupted run.
    Steps 1-2 have their own checkpoint (``out + ".runup.npz"``, written
    after the set-up and then at a sub-block's end at most every
-   ``RUNUP_CHECKPOINT_INTERVAL`` = 60 s of wall-clock time; see
-   :func:`prepare`), so a run killed during its run-up resumes there, to
+   ``basalseis.runup.RUNUP_CHECKPOINT_INTERVAL`` = 60 s of wall-clock time;
+   see :func:`basalseis.runup.prepare`), so a run killed during its run-up resumes there, to
    the same bits, and loses at most a minute and a tenth of a block once
    the set-up is done.
 5. **Rheology, on request.** With ``rheology=True`` (or coarse-graining
@@ -332,7 +332,7 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
         Simulated time per appended chunk and checkpoint [s]; default
         ``min(duration, max(duration / 20, 1000 / sample_rate))``.
     steady_tolerance : float
-        Relative floor of the stationarity test (module doc, step 2): two
+        Relative floor of the stationarity test (:mod:`basalseis.runup`, step 2): two
         consecutive blocks agree when each monitored quantity changes by at
         most the larger of this fraction of its scale and 2.5 standard
         errors of the change, and the height (chute: velocity) shows no

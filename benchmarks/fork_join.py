@@ -12,22 +12,28 @@ region is a ``prange`` over two chunks of pure arithmetic (no memory
 traffic), ``--work`` microseconds per chunk on one thread.  Each threading
 layer runs in its own subprocess (``NUMBA_THREADING_LAYER``; OpenMP both
 with basalseis' sleeping workers and with the opt-in ``GOMP_SPINCOUNT=10000``
-spin), on 1 and on 2 threads.  The cost of one region's fork and join is
+spin), on 1 and on 2 threads, with the same iteration counts (calibrated
+once, on one thread).  The cost of one region's fork and join is taken as
 ``(T_2 - T_1 / 2) / 2`` per step: what two threads lose against a perfect
-halving of the one-thread time, per region.  Chunks of zero work show the
+halving of the one-thread time, per region (so it is the two-thread
+overhead less half the one-thread overhead, which is small except for
+workqueue, whose one-thread regions also go through its queue).  Chunks of zero work show the
 bare call (Numba may then run both chunks on the calling thread).
 
 Part ``bed``: the settled bed of ``benchmarks/dem_throughput.py`` (same
 material, dt and skin; built and cached by ``benchmarks/_beds.py``).  The
 full step (``System.run``), the pair loop alone (``engine.pair_forces``)
-and the particle pass alone (``engine.reduce_kick`` without the kick),
+and the particle pass alone (``engine.reduce_kick`` summing the chunks'
+force buffers, without the kicks, the drift and its checks),
 each in microseconds per step on 1 and 2 threads (subprocesses,
 ``NUMBA_NUM_THREADS``), with the two-thread excess over half the one-thread
 time.  The pair loop alone runs on a frozen configuration: its tangential
-springs keep growing until every contact slides, so it is a little slower
-than inside a step (a sliding contact rescales its spring).  The excess
-holds the fork-join cost of part ``regions`` and whatever the two cores
-lose to each other (data one core wrote and the other reads, imbalance).
+springs keep growing until every contact slides, so it is slower than
+inside a step (a sliding contact rescales its spring).  The excess holds
+the fork-join cost of part ``regions``, whatever the two cores lose to each
+other (data one core wrote and the other reads, imbalance) and the work
+that does not halve: on two threads the particle pass sums two chunks'
+force and torque buffers per particle instead of one.
 
 The machine should be idle: the driver does not wait for idle cores (see
 ``dem_throughput.py`` for that).  Results go to stdout as Markdown tables.
@@ -52,7 +58,7 @@ LAYERS = (
 # ----------------------------------------------------------------------------
 # workers (run in a subprocess with the environment chosen by the driver)
 # ----------------------------------------------------------------------------
-def worker_regions(work_us, steps):
+def worker_regions(work_us, steps, units=None):
     import numpy as np
 
     import basalseis._numba  # noqa: F401  (loads TBB, sets the OpenMP wait policy)
@@ -83,21 +89,24 @@ def worker_regions(work_us, steps):
     out = np.zeros(2)
     serial(out, 10)
     loop(out, 1, 10)
-    t0 = time.perf_counter()
-    serial(out, 10_000_000)
-    unit_us = (time.perf_counter() - t0) / 10_000_000 * 1e6
+    if units is None:  # calibrate: iterations per microsecond of one thread
+        best = float("inf")
+        for _ in range(3):
+            t0 = time.perf_counter()
+            serial(out, 10_000_000)
+            best = min(best, time.perf_counter() - t0)
+        units = [int(round(w * 10_000_000 / (best * 1e6))) for w in work_us]
     results = {}
-    for w in work_us:
-        units = int(round(w / unit_us))
-        loop(out, units, 20)
+    for w, u in zip(work_us, units):
+        loop(out, u, 20)
         best = float("inf")
         for _ in range(5):
             t0 = time.perf_counter()
-            loop(out, units, steps)
+            loop(out, u, steps)
             best = min(best, time.perf_counter() - t0)
         results[str(w)] = best / steps * 1e6
     return dict(layer=numba.threading_layer(), threads=numba.get_num_threads(),
-                us_per_step=results)
+                units=units, us_per_step=results)
 
 
 def worker_bed(size, steps):
@@ -129,31 +138,32 @@ def worker_bed(size, steps):
 
     @njit
     def pair_loop(k, x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, fbuf,
-                  tbuf, box, periodic, kn, c_e, kt, er, mu, dt, bad):
+                  tbuf, box, periodic, kn, c_e, kt, er, mu, dt, fr, bad):
         for _ in range(k):
             engine.pair_forces(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows,
-                               fbuf, tbuf, box, periodic, kn, c_e, kt, er, mu, dt, True, bad)
+                               fbuf, tbuf, box, periodic, kn, c_e, kt, er, mu, dt, fr, bad)
 
     @njit
     def particle_pass(k, x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, g, dt,
-                      bounds, wa, wp, ws, wh, wf, kn, c_e, kt, er, mu, bad, box, periodic, xb,
-                      md, fext):
+                      bounds, wa, wp, ws, wh, wf, kn, c_e, kt, er, mu, fr, bad, box, periodic,
+                      xb, md, fext):
         for _ in range(k):
             engine.reduce_kick(x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, g,
-                               dt, bounds, wa, wp, ws, wh, wf, kn, c_e, kt, er, mu, dt, True,
+                               dt, bounds, wa, wp, ws, wh, wf, kn, c_e, kt, er, mu, dt, fr,
                                False, bad, False, box, periodic, xb, 1.0, md, fext)
 
     def run_pairs(k):
         pair_loop(k, s._x, s._v, s._w, acc, s._radius, s._invm, s._start, s._nbr, s._hist,
                   s._touch, s._rows, s._fbuf, s._tbuf, s.box, s.periodic, mat.kn,
-                  mat.damping_factor, mat.kt, mat.etat_ratio, mat.friction, s.dt, bad)
+                  mat.damping_factor, mat.kt, mat.etat_ratio, mat.friction, s.dt,
+                  mat.frictional, bad)
 
     def run_particles(k):
         particle_pass(k, s._x, s._v, s._w, s._f, s._tq, acc, s._fbuf, s._tbuf, s._invm,
                       s._invi, s._radius, s._fixed, s._gravity, s.dt, s._bounds,
                       s._wall_axis, s._wall_pos, s._wall_sign, s._wall_hist, s._wall_fbuf,
-                      mat.kn, mat.damping_factor, mat.kt, mat.etat_ratio, mat.friction, bad,
-                      s.box, s.periodic, s._x_build, np.zeros(len(s._bounds) - 1),
+                      mat.kn, mat.damping_factor, mat.kt, mat.etat_ratio, mat.friction,
+                      mat.frictional, bad, s.box, s.periodic, s._x_build, np.zeros(len(s._bounds) - 1),
                       np.zeros((0, 3)))
 
     def run_steps(k):
@@ -179,11 +189,13 @@ def worker_bed(size, steps):
 # ----------------------------------------------------------------------------
 def _run(args, env_extra, threads):
     env = dict(os.environ)
-    env.update(env_extra)
     env["NUMBA_NUM_THREADS"] = str(threads)
     env["OMP_NUM_THREADS"] = "1"
-    if "GOMP_SPINCOUNT" in env_extra:
-        env.pop("OMP_WAIT_POLICY", None)
+    # the layer's own wait settings only: basalseis._numba sets the sleeping policy
+    # unless GOMP_SPINCOUNT is given, and the spin row runs without a policy
+    env.pop("OMP_WAIT_POLICY", None)
+    env.pop("GOMP_SPINCOUNT", None)
+    env.update(env_extra)
     proc = subprocess.run([sys.executable, os.path.abspath(__file__), "--worker", *args],
                           env=env, capture_output=True, text=True, timeout=900)
     if proc.returncode != 0:
@@ -201,7 +213,9 @@ def part_regions(work_us, steps):
     for name, env in LAYERS:
         try:
             one = _run(["regions", ",".join(map(str, work_us)), str(steps)], env, 1)
-            two = _run(["regions", ",".join(map(str, work_us)), str(steps)], env, 2)
+            # the same iteration counts on two threads (calibrated once, on one)
+            two = _run(["regions", ",".join(map(str, work_us)), str(steps),
+                        ",".join(map(str, one["units"]))], env, 2)
         except RuntimeError as err:
             print(f"| {name} | (not available: {str(err).splitlines()[-1][:60]}) | | | |")
             continue
@@ -246,7 +260,9 @@ def main(argv=None):
         kind = args.worker[0]
         if kind == "regions":
             work = [float(w) for w in args.worker[1].split(",")]
-            print(json.dumps(worker_regions(work, int(args.worker[2]))))
+            units = ([int(u) for u in args.worker[3].split(",")] if len(args.worker) > 3
+                     else None)
+            print(json.dumps(worker_regions(work, int(args.worker[2]), units)))
         else:
             print(json.dumps(worker_bed(args.worker[1], int(args.worker[2]))))
         return

@@ -39,7 +39,8 @@ import numpy as np
 from scipy import signal
 
 from basalseis import scenes
-from basalseis.simulation import modal_mass, plate_resonance, prepare, simulate
+from basalseis.runup import modal_mass, plate_resonance, prepare
+from basalseis.simulation import simulate
 
 RATE = 100e3
 

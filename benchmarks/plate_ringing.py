@@ -34,7 +34,7 @@ import numpy as np
 from scipy import signal
 
 from basalseis.scenes import shear_cell
-from basalseis.simulation import prepare
+from basalseis.runup import prepare
 
 
 def ringing(vy, height, rate, diameter):

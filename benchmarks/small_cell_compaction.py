@@ -24,7 +24,7 @@ import warnings
 import numpy as np
 
 from basalseis.scenes import SmallDomainWarning, shear_cell
-from basalseis.simulation import prepare
+from basalseis.runup import prepare
 
 
 def main():
