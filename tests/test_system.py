@@ -320,6 +320,76 @@ def test_deterministic_for_fixed_threads_and_close_across(tmp_path):
     np.testing.assert_allclose(a[:n], c[:n], rtol=0, atol=1e-9)
 
 
+def test_chunks_are_slabs_of_space():
+    """engine.slab_order: the particles, slab by slab across the axis with the
+    smallest faces, about equal counts per slab, storage order inside a slab."""
+    from basalseis.dem import engine
+
+    rng = np.random.default_rng(3)
+    n = 5000
+    box = np.array([0.04, 0.2, 0.04])
+    x = rng.uniform(0, 1, (n, 3)) * box
+    perm = np.empty(n, np.int64)
+    for nchunk, periodic, axis in ((3, (True, False, True), 1),   # tall: cut across y
+                                   (2, (True, True, True), 1),
+                                   (4, (False, False, False), 1)):
+        bounds = np.zeros(nchunk + 1, np.int64)
+        engine.slab_order(x, box, np.array(periodic), nchunk, perm, bounds)
+        assert np.array_equal(np.sort(perm), np.arange(n))
+        assert bounds[0] == 0 and bounds[-1] == n and np.all(np.diff(bounds) > 0)
+        width = box[axis] / engine.SLAB_BINS
+        sizes = np.diff(bounds)
+        # equal counts to within the particles of one histogram bin (~n / SLAB_BINS x 2)
+        assert np.all(np.abs(sizes - n / nchunk) <= 10)
+        for c in range(nchunk):
+            members = perm[bounds[c]:bounds[c + 1]]
+            assert np.all(np.diff(members) > 0)  # storage order inside a slab
+            if c + 1 < nchunk:
+                above = perm[bounds[c + 1]:bounds[c + 2]]
+                assert x[members, axis].max() <= x[above, axis].min() + width
+    # a flat bed periodic in x and z: the closed y axis has one face, x two
+    flat = np.array([0.2, 0.05, 0.04])
+    y = rng.uniform(0, 1, (n, 3)) * flat
+    bounds = np.zeros(3, np.int64)
+    engine.slab_order(y, flat, np.array((True, False, True)), 2, perm, bounds)
+    lower, upper = perm[:bounds[1]], perm[bounds[1]:]
+    assert y[lower, 0].max() <= y[upper, 0].min() + flat[0] / engine.SLAB_BINS  # across x
+    engine.slab_order(y, flat, np.array((True, False, True)), 1, perm, bounds[:2])
+    assert np.array_equal(perm, np.arange(n))  # one chunk: storage order
+
+
+def test_two_chunk_run_resumes_bit_for_bit(monkeypatch):
+    """On two chunks the slabs are recomputed from the list build's positions, so a
+    system restored from get_state continues with the same chunks, to the bit."""
+    import numba
+
+    import basalseis.dem.system as system_module
+
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("needs two threads")
+    for name in ("PARALLEL_MIN_PARTICLES", "PARALLEL_MIN_PARTICLES_TBB",
+                 "PARALLEL_MIN_PARTICLES_SPIN"):
+        monkeypatch.setattr(system_module, name, 0)
+    threads = numba.get_num_threads()
+    numba.set_num_threads(2)
+    try:
+        sim = dense_gas(restitution=0.6, friction=0.5, spacing=1.02, jitter=0.01, n_side=8)
+        sim.run(steps=3000)
+        assert len(sim._bounds) == 3 and sim.rebuilds > 1  # slabs recut in the run
+        state = sim.get_state()
+        other = dense_gas(restitution=0.6, friction=0.5, spacing=1.02, jitter=0.01, n_side=8)
+        other.set_state(state)
+        np.testing.assert_array_equal(other._perm, sim._perm)
+        rebuilds = sim.rebuilds
+        sim.run(steps=3000)
+        other.run(steps=3000)
+        assert sim.rebuilds > rebuilds
+    finally:
+        numba.set_num_threads(threads)
+    np.testing.assert_array_equal(other.positions, sim.positions)
+    np.testing.assert_array_equal(other.omegas, sim.omegas)
+
+
 def test_tbb_is_loaded_where_it_is_installed():
     """The install brings the tbb package on Linux x86_64; basalseis must then find
     its library, or Numba silently falls back to OpenMP (README, "Threading layer")."""
