@@ -24,12 +24,7 @@ Parallelism: the particle and pair loops run over ``nchunk`` chunks with
 ``prange``.  The pair loop writes each chunk's forces into its own buffer
 (``fbuf[c]``), and the buffers are summed in chunk order, so a given thread
 count gives the same bits every run; different thread counts differ only in
-the order of the sums (round-off).  The chunks are slabs of space
-(:func:`slab_order`, at every list build): ``perm`` lists the particles
-slab by slab, and chunk ``c`` takes ``perm[bounds[c]:bounds[c+1]]`` in the
-particle loops and the list rows of ``perm[rows[c]:rows[c+1]]`` in the pair
-loop, so that only the particles near a slab's faces are read by two
-threads.  With one chunk ``perm`` is the identity.
+the order of the sums (round-off).
 
 Blow-up checks raise a status (see :data:`STATUS`), which the Python caller
 turns into :class:`basalseis.SimulationError` naming step and particle.
@@ -142,7 +137,7 @@ def _drift_one(i, c, x, v, w, v0, v1, v2, w0, w1, w2, dt, box, periodic, hbox, x
 
 @njit(**PARALLEL)
 def kick_drift(x, v, w, f, tq, invm, invi, fixed, gravity, dt, box, periodic, x_build,
-               half_skin2, bounds, perm, maxdisp, bad, fext):
+               half_skin2, bounds, maxdisp, bad, fext):
     """Half kick and drift of free particles; displacement and sanity checks.
 
     ``maxdisp[c]`` receives the largest squared displacement [m^2] since the
@@ -151,8 +146,7 @@ def kick_drift(x, v, w, f, tq, invm, invi, fixed, gravity, dt, box, periodic, x_
     hbox = half_box(box, periodic)
     for c in prange(bounds.shape[0] - 1):
         worst = 0.0
-        for slot in range(bounds[c], bounds[c + 1]):
-            i = perm[slot]
+        for i in range(bounds[c], bounds[c + 1]):
             if fixed[i]:
                 continue
             d2 = _kick_drift_one(i, c, x, v, w, f, tq, invm, invi, gravity, dt, box,
@@ -169,7 +163,7 @@ def _pair_forces_for(frictional):
     scene carries no tangential branches (measured: 5 % faster pair loop)."""
 
     @njit(**PARALLEL)
-    def pair_forces_(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, perm,
+    def pair_forces_(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows,
                      fbuf, tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, bad):
         """See :func:`pair_forces`."""
         hdt = 0.5 * dt
@@ -179,13 +173,11 @@ def _pair_forces_for(frictional):
             tb = tbuf[c]
             # scratch of the row's pairs in contact: list index and separation
             longest = 0
-            for slot in range(rows[c], rows[c + 1]):
-                i = perm[slot]
+            for i in range(rows[c], rows[c + 1]):
                 longest = max(longest, start[i + 1] - start[i])
             hit = np.empty((longest + 1, 2), np.int64)
             sep = np.empty((longest + 1, 5))
-            for slot in range(rows[c], rows[c + 1]):
-                i = perm[slot]
+            for i in range(rows[c], rows[c + 1]):
                 if start[i] == start[i + 1]:
                     continue
                 # quantities of particle i, loaded once per row
@@ -353,7 +345,7 @@ _PAIR_FORCES_SMOOTH = _pair_forces_for(False)
 
 
 @njit(**SERIAL)
-def pair_forces(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, perm, fbuf,
+def pair_forces(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, fbuf,
                 tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, frictional, bad):
     """Contact forces of all listed pairs into per-chunk buffers.
 
@@ -361,8 +353,7 @@ def pair_forces(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, perm,
     evaluation, ``f/m + g`` [m s^-2] and ``r tau / I`` [m s^-2] (zero for
     fixed particles; see :func:`accelerations`): the dashpots use the
     velocities predicted from it at t + dt.
-    ``perm[rows[c]:rows[c+1]]`` are the list rows of chunk ``c`` (see the
-    module doc, and :func:`slab_order`); ``fbuf[c]`` and
+    ``rows[c]:rows[c+1]`` are the list rows of chunk ``c``; ``fbuf[c]`` and
     ``tbuf[c]`` (N, 3) receive its forces [N] and torques [N m] and must be
     zero on entry.  ``dt`` is the history increment time [s] (0 for a
     force evaluation that must not advance the tangential springs nor the
@@ -370,11 +361,10 @@ def pair_forces(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, perm,
     """
     if frictional:
         _PAIR_FORCES_FRICTIONAL(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows,
-                                perm, fbuf, tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt,
-                                bad)
+                                fbuf, tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, bad)
     else:
         _PAIR_FORCES_SMOOTH(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows,
-                            perm, fbuf, tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, bad)
+                            fbuf, tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, bad)
 
 
 @njit(**KERNEL)
@@ -412,7 +402,7 @@ def accelerations(f, tq, invm, invi, radius, gravity, acc):
 
 @njit(**PARALLEL)
 def reduce_kick(x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt, bounds,
-                perm, wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
+                wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
                 kn, c_e, kt, etat_ratio, mu, hdt, frictional, kick, bad,
                 drift, box, periodic, x_build, half_skin2, maxdisp, fext):
     """Sum the chunk buffers (zeroing them), add wall contacts, half kick.
@@ -445,8 +435,7 @@ def reduce_kick(x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, grav
             wall_fbuf[c, q, 1] = 0.0
             wall_fbuf[c, q, 2] = 0.0
         worst = 0.0
-        for slot in range(bounds[c], bounds[c + 1]):
-            i = perm[slot]
+        for i in range(bounds[c], bounds[c + 1]):
             fx = 0.0
             fy = 0.0
             fz = 0.0
@@ -576,98 +565,20 @@ def reduce_kick(x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, grav
 
 
 @njit(**SERIAL)
-def _row_chunks(start, perm, nchunk):
-    """Split the list rows, taken in the order ``perm``, into chunks of about
-    equal pair count: chunk ``c`` has the rows of ``perm[rows[c]:rows[c+1]]``."""
+def _row_chunks(start, nchunk):
+    """Split list rows into chunks of about equal pair count."""
     n = start.shape[0] - 1
     total = start[n]
     rows = np.empty(nchunk + 1, np.int64)
     rows[0] = 0
-    slot = 0
-    done = 0  # pairs in the rows before ``slot``
+    i = 0
     for c in range(1, nchunk):
         target = (total * c) // nchunk
-        while slot < n and done < target:
-            i = perm[slot]
-            done += start[i + 1] - start[i]
-            slot += 1
-        rows[c] = slot
+        while i < n and start[i] < target:
+            i += 1
+        rows[c] = i
     rows[nchunk] = n
     return rows
-
-
-#: Bins of the histogram that :func:`slab_order` cuts into slabs.
-SLAB_BINS = 4096
-
-
-@njit(**SERIAL)
-def slab_order(x, box, periodic, nchunk, perm, bounds):
-    """Order the particles slab by slab, for ``nchunk`` chunks (in place).
-
-    The slabs are cut across the axis that gives the chunks the smallest
-    faces: the one with the largest extent of the particles per face (a
-    periodic axis has ``nchunk`` faces between slabs, a closed one
-    ``nchunk - 1``; ties go to y, then x, then z).  The cuts fall at
-    quantiles of the particles' coordinate, from a histogram of
-    :data:`SLAB_BINS` bins, so the slabs hold about equal numbers of
-    particles.  ``perm`` (N,) receives the particles slab by slab, each slab
-    in increasing index (storage order, for the caches); ``bounds``
-    (nchunk + 1,) the slabs' limits in ``perm``.  With one chunk ``perm`` is
-    the identity.  Depends only on ``x``, so a state restored with the list
-    build's positions gives the same order.
-    """
-    n = x.shape[0]
-    bounds[0] = 0
-    bounds[nchunk] = n
-    if nchunk == 1 or n == 0:
-        for i in range(n):
-            perm[i] = i
-        for c in range(1, nchunk):
-            bounds[c] = (n * c) // nchunk
-        return
-    best = -1.0
-    axis = 1
-    for a in (1, 0, 2):
-        lo = x[0, a]
-        hi = x[0, a]
-        for i in range(n):
-            lo = min(lo, x[i, a])
-            hi = max(hi, x[i, a])
-        faces = nchunk if periodic[a] else nchunk - 1
-        extent = box[a] if periodic[a] else hi - lo
-        if extent / faces > best:
-            best = extent / faces
-            axis = a
-    lo = x[0, axis]
-    hi = x[0, axis]
-    for i in range(n):
-        lo = min(lo, x[i, axis])
-        hi = max(hi, x[i, axis])
-    width = (hi - lo) / SLAB_BINS
-    counts = np.zeros(SLAB_BINS, np.int64)
-    which = np.empty(n, np.int64)
-    for i in range(n):
-        b = int((x[i, axis] - lo) / width) if width > 0.0 else 0
-        b = min(max(b, 0), SLAB_BINS - 1)
-        which[i] = b
-        counts[b] += 1
-    # each bin goes to the slab of the particles' rank at its middle
-    slab_of = np.empty(SLAB_BINS, np.int64)
-    before = 0
-    for b in range(SLAB_BINS):
-        slab_of[b] = min(((2 * before + counts[b]) * nchunk) // (2 * n), nchunk - 1)
-        before += counts[b]
-    size = np.zeros(nchunk, np.int64)
-    for i in range(n):
-        which[i] = slab_of[which[i]]
-        size[which[i]] += 1
-    for c in range(nchunk):
-        bounds[c + 1] = bounds[c] + size[c]
-    fill = bounds[:nchunk].copy()
-    for i in range(n):
-        c = which[i]
-        perm[fill[c]] = i
-        fill[c] += 1
 
 
 @njit(**SERIAL)
@@ -688,13 +599,12 @@ def _report(status, code, step, particle):
 @njit(**SERIAL)
 def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, dt,
             box, periodic, ncell, skin, x_build, start, nbr, hist, touch, rows, fbuf, tbuf,
-            bounds, perm, kn, c_e, kt, etat_ratio, mu, frictional,
+            bounds, kn, c_e, kt, etat_ratio, mu, frictional,
             wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf, plates, record, status,
             fluid):
     """Advance the system by ``nsteps`` velocity-Verlet steps.
 
-    Arrays are updated in place (``perm`` and ``bounds`` at every list
-    build, :func:`slab_order`); the (possibly rebuilt) neighbour list is
+    Arrays are updated in place; the (possibly rebuilt) neighbour list is
     returned.  ``status`` (int64, 4) receives ``[code, step, particle,
     rebuilds]``: code 0 when all steps ran, else a :data:`STATUS` code with
     the absolute step index and the particle.  After such a stop ``f`` and
@@ -742,7 +652,7 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
     for s in range(nsteps):
         if not fused:
             kick_drift(x, v, w, f, tq, invm, invi, fixed, gravity, dt, box, periodic, x_build,
-                       half_skin2, bounds, perm, maxdisp, bad, fext)
+                       half_skin2, bounds, maxdisp, bad, fext)
             if has_rigid:
                 rigid_half_kick(rigid, dt)
                 move_rigid(x, v, rigid_idx, rigid, dt, box, periodic)
@@ -757,13 +667,12 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
         if worst > half_skin2:
             start, nbr, hist, touch = build(x, radius, fixed, box, periodic, ncell, skin,
                                             start, nbr, hist, touch, frictional)
-            slab_order(x, box, periodic, nchunk, perm, bounds)
-            rows = _row_chunks(start, perm, nchunk)
+            rows = _row_chunks(start, nchunk)
             x_build[:] = x
             maxdisp[:] = 0.0
             rigid[6:9] = 0.0
             status[3] += 1
-        pair_forces(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, perm,
+        pair_forces(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows,
                     fbuf, tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, frictional, bad)
         code, particle = _first_bad(bad)
         if code != 0:
@@ -780,7 +689,7 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
         sample = n_per_sample > 0 and (s + 1) % n_per_sample == 0
         fused = s + 1 < nsteps and not sample
         reduce_kick(x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt,
-                    bounds, perm, wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
+                    bounds, wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
                     kn, c_e, kt, etat_ratio, mu, dt, frictional, True, bad,
                     fused, box, periodic, x_build, half_skin2, maxdisp, fext)
         if has_rigid:
@@ -815,9 +724,9 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
 
 @njit(**SERIAL)
 def evaluate_forces(x, v, w, f, tq, invm, invi, radius, fixed, gravity, box, periodic,
-                    start, nbr, hist, touch, rows, fbuf, tbuf, bounds, perm, kn, c_e, kt,
-                    etat_ratio, mu, frictional, wall_axis, wall_pos, wall_sign, wall_hist,
-                    wall_fbuf, status):
+                    start, nbr, hist, touch, rows, fbuf, tbuf, bounds, kn, c_e, kt, etat_ratio,
+                    mu, frictional, wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
+                    status):
     """Forces and torques at the current state, without moving or advancing history.
 
     The springs of wall contacts that no longer overlap are cleared (pairs'
@@ -825,10 +734,10 @@ def evaluate_forces(x, v, w, f, tq, invm, invi, radius, fixed, gravity, box, per
     nchunk = bounds.shape[0] - 1
     bad = np.zeros((nchunk, 2), np.int64)
     acc = np.zeros((x.shape[0], 6))  # dt = 0: the prediction is not used
-    pair_forces(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, perm, fbuf,
+    pair_forces(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, fbuf,
                 tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, 0.0, frictional, bad)
     reduce_kick(x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, gravity, 0.0, bounds,
-                perm, wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
+                wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
                 kn, c_e, kt, etat_ratio, mu, 0.0, frictional, False, bad,
                 False, box, periodic, x, 0.0, np.zeros(nchunk), np.zeros((0, 3)))
     code, particle = _first_bad(bad)

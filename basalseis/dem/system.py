@@ -812,7 +812,8 @@ class System:
         nchunk, bounds = self._layout()
         n = self.n_particles
         self._ncell = cells_for(self.box, self._cutoff())
-        self._slabs(nchunk, bounds)
+        self._bounds = bounds
+        self._rows = engine._row_chunks(self._start, nchunk)
         self._fbuf = np.zeros((nchunk, n, 3))
         self._tbuf = np.zeros((nchunk, n, 3))
         self._wall_fbuf = np.zeros((nchunk, len(self._wall_axis), 3))
@@ -944,14 +945,6 @@ class System:
         self._x_build = self._x.copy()
         self.rebuilds += 1
 
-    def _slabs(self, nchunk, bounds):
-        """The chunks (module doc of :mod:`basalseis.dem.engine`): slabs of space from
-        the positions of the last list build, and the list rows of each."""
-        self._perm = np.empty(self.n_particles, np.int64)
-        engine.slab_order(self._x_build, self.box, self.periodic, nchunk, self._perm, bounds)
-        self._bounds = bounds
-        self._rows = engine._row_chunks(self._start, self._perm, nchunk)
-
     def _prepare(self):
         """Rebuild lists and buffers and evaluate forces after any change of state."""
         if self.n_particles == 0:
@@ -967,7 +960,8 @@ class System:
         self._touch = self._overlapping_pairs()
         if self._hist.shape[0]:
             self._hist[~self._touch] = 0.0
-        self._slabs(nchunk, bounds)
+        self._bounds = bounds
+        self._rows = engine._row_chunks(self._start, nchunk)
         n = self.n_particles
         self._fbuf = np.zeros((nchunk, n, 3))
         self._tbuf = np.zeros((nchunk, n, 3))
@@ -999,10 +993,10 @@ class System:
         engine.evaluate_forces(
             self._x, self._v, self._w, self._f, self._tq, self._invm, self._invi, self._radius,
             self._fixed, self._gravity, self.box, self.periodic, self._start, self._nbr,
-            self._hist, self._touch, self._rows, self._fbuf, self._tbuf, self._bounds,
-            self._perm, mat.kn, mat.damping_factor, mat.kt, mat.etat_ratio, mat.friction,
-            mat.frictional, self._wall_axis, self._wall_pos, self._wall_sign, self._wall_hist,
-            self._wall_fbuf, status)
+            self._hist, self._touch, self._rows, self._fbuf, self._tbuf, self._bounds, mat.kn,
+            mat.damping_factor, mat.kt, mat.etat_ratio, mat.friction, mat.frictional,
+            self._wall_axis, self._wall_pos, self._wall_sign, self._wall_hist, self._wall_fbuf,
+            status)
 
     def _ensure_forces(self):
         if self.n_particles and self._dirty:
@@ -1091,7 +1085,7 @@ class System:
             int(steps), self.step, self._x, self._v, self._w, self._f, self._tq, self._invm,
             self._invi, self._radius, self._fixed, self._gravity, dt, self.box, self.periodic,
             self._ncell, self.skin, self._x_build, self._start, self._nbr, self._hist,
-            self._touch, self._rows, self._fbuf, self._tbuf, self._bounds, self._perm, mat.kn,
+            self._touch, self._rows, self._fbuf, self._tbuf, self._bounds, mat.kn,
             mat.damping_factor, mat.kt, mat.etat_ratio, mat.friction, mat.frictional,
             self._wall_axis,
             self._wall_pos, self._wall_sign, self._wall_hist, self._wall_fbuf, plates, record,
