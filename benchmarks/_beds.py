@@ -156,6 +156,22 @@ def settle_bed(side, n_free, seed=1, verbose=True):
     )
 
 
+def bed_system(bed, material):
+    """A ``basalseis.dem.System`` holding ``bed`` (from :func:`load_bed`) as the
+    benchmarks time it: the seed's dt (t_col/50), the default skin, the plate
+    frozen, gravity along -y, periodic in x and z."""
+    from basalseis.dem import System
+
+    fixed = bed["fixed"]
+    sim = System(box=tuple(bed["box"]), periodic=(True, False, True),
+                 gravity=(0.0, -9.81, 0.0), material=material, dt_factor=50, skin=None)
+    sim.add_particles(bed["positions"][fixed], bed["radius"][fixed], fixed=True)
+    free = ~fixed
+    sim.add_particles(bed["positions"][free], bed["radius"][free],
+                      velocity=bed["velocities"][free], omega=bed["omegas"][free])
+    return sim
+
+
 def load_bed(name, cache=DEFAULT_CACHE, build=True, verbose=True):
     """The settled bed ``name`` (a key of :data:`BEDS`), from the cache or built."""
     path = bed_path(name, cache)

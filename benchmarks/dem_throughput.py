@@ -198,12 +198,8 @@ def worker_basalseis(bed_path, steps, warmup, repeat):
         hwm_reset = False
     base_kb = _status_kb("VmRSS") if hwm_reset else _status_kb("VmHWM")
 
-    sim = System(box=tuple(bed["box"]), periodic=(True, False, True),
-                 gravity=(0.0, -9.81, 0.0), material=mat, dt_factor=50, skin=None)
-    sim.add_particles(bed["positions"][fixed], bed["radius"][fixed], fixed=True)
+    sim = _beds.bed_system(bed, mat)
     free = ~fixed
-    sim.add_particles(bed["positions"][free], bed["radius"][free],
-                      velocity=bed["velocities"][free], omega=bed["omegas"][free])
     n = sim.n_particles
     n_free = int(free.sum())
     mgd = mat.mass * 9.81 * d

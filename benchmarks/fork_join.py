@@ -117,19 +117,11 @@ def worker_bed(size, steps):
     import numba
 
     import basalseis
-    from basalseis.dem import System, engine
+    from basalseis.dem import engine
     from numba import njit
 
-    d = _beds.DIAMETER
-    mat = basalseis.Material(d, _beds.DENSITY)
-    bed = _beds.load_bed(size, verbose=False)
-    fixed = bed["fixed"]
-    sim = System(box=tuple(bed["box"]), periodic=(True, False, True),
-                 gravity=(0.0, -9.81, 0.0), material=mat, dt_factor=50, skin=None)
-    sim.add_particles(bed["positions"][fixed], bed["radius"][fixed], fixed=True)
-    free = ~fixed
-    sim.add_particles(bed["positions"][free], bed["radius"][free],
-                      velocity=bed["velocities"][free], omega=bed["omegas"][free])
+    mat = basalseis.Material(_beds.DIAMETER, _beds.DENSITY)
+    sim = _beds.bed_system(_beds.load_bed(size, verbose=False), mat)
     sim.run(steps=1000)
     s = sim
     n = s.n_particles
