@@ -163,7 +163,7 @@ def default_steps(n):
 # ----------------------------------------------------------------------------
 # worker: time basalseis on one bed with the current NUMBA_NUM_THREADS
 # ----------------------------------------------------------------------------
-def worker_basalseis(bed_path, steps, warmup, repeat):
+def worker_basalseis(bed_path, steps, warmup, repeat, two_regions=False):
     import numpy as np
 
     import basalseis
@@ -199,6 +199,7 @@ def worker_basalseis(bed_path, steps, warmup, repeat):
     base_kb = _status_kb("VmRSS") if hwm_reset else _status_kb("VmHWM")
 
     sim = _beds.bed_system(bed, mat)
+    sim.one_region = sim.one_region and not two_regions
     free = ~fixed
     n = sim.n_particles
     n_free = int(free.sum())
@@ -231,8 +232,9 @@ def worker_basalseis(bed_path, steps, warmup, repeat):
     best = max(runs, key=lambda r: r["psteps_per_s"])
     return dict(
         code="basalseis", n=n, n_free=n_free, threads=numba.get_num_threads(),
-        threading_layer=numba.threading_layer(), dt=sim.dt, steps=steps, warmup=warmup,
-        repeat=repeat, compile_s=compile_s, warmup_s=warm_s, runs=runs, best=best,
+        threading_layer=numba.threading_layer(), one_region=bool(sim.one_region), dt=sim.dt,
+        steps=steps, warmup=warmup, repeat=repeat, compile_s=compile_s, warmup_s=warm_s,
+        runs=runs, best=best,
         psteps_per_s=best["psteps_per_s"], free_psteps_per_s=best["psteps_per_s"] * n_free / n,
         mem_bytes_per_particle=(hwm_kb - base_kb) * 1024.0 / n,
         mem_rss_after_bytes_per_particle=(rss_kb - base_kb) * 1024.0 / n,
@@ -385,7 +387,7 @@ def run_lammps(bed, data_path, ranks, steps, warmup, repeat, lmp, mpirun, env, t
 # driver
 # ----------------------------------------------------------------------------
 def run_basalseis(bed_path, threads, steps, warmup, repeat, timeout, wait_policy=None, spin=None,
-                  layer=None):
+                  layer=None, two_regions=False):
     env = dict(os.environ)
     env["NUMBA_NUM_THREADS"] = str(threads)
     env["OMP_NUM_THREADS"] = "1"
@@ -398,6 +400,8 @@ def run_basalseis(bed_path, threads, steps, warmup, repeat, timeout, wait_policy
         env.pop("OMP_WAIT_POLICY", None)
     cmd = [sys.executable, os.path.abspath(__file__), "--worker", bed_path,
            "--steps", str(steps), "--warmup", str(warmup), "--repeat", str(repeat)]
+    if two_regions:
+        cmd.append("--two-regions")
     proc = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=timeout)
     if proc.returncode != 0:
         raise RuntimeError(f"basalseis worker failed (rc {proc.returncode}):\n"
@@ -469,13 +473,17 @@ def main(argv=None):
                     help="keep N busy-looping processes running while basalseis runs (a shared "
                          "machine); the idle-CPU wait is then skipped")
     ap.add_argument("--json", default=None, help="write all results to this file")
+    ap.add_argument("--two-regions", action="store_true",
+                    help="open two parallel regions per step (System.one_region = False), "
+                         "the loop before 2026-12-17")
     ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if (args.spin or args.omp_wait_policy) and args.threading_layer is None:
         args.threading_layer = "omp"  # OpenMP settings measure nothing on TBB
 
     if args.worker:
-        res = worker_basalseis(args.worker, args.steps, args.warmup, args.repeat)
+        res = worker_basalseis(args.worker, args.steps, args.warmup, args.repeat,
+                               args.two_regions)
         print(json.dumps(res))
         return 0
 
@@ -530,7 +538,7 @@ def main(argv=None):
                     row["basalseis"] = _with_retries(
                         lambda: run_basalseis(bed["path"], t, steps, warmup, args.repeat,
                                               args.timeout, args.omp_wait_policy, args.spin,
-                                              args.threading_layer),
+                                              args.threading_layer, args.two_regions),
                         0 if args.busy else args.retries, args.max_stall,
                         f"basalseis {name} x{t}", t, 0.0 if args.busy else args.wait_idle)
                 finally:
@@ -539,6 +547,7 @@ def main(argv=None):
                         hog.wait()
                 b = row["basalseis"]
                 print(f"  basalseis {t} thr ({b['threading_layer']}"
+                      f"{'' if b['one_region'] else ', two regions per step'}"
                       f"{f', {args.busy} busy' if args.busy else ''}): "
                       f"{b['psteps_per_s'] / 1e6:7.2f} Mpart-steps/s  "
                       f"{b['mem_bytes_per_particle']:6.0f} B/particle  "

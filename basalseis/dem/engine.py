@@ -20,11 +20,17 @@ Fixed particles take part in contacts (their force is the force the flow
 exerts on them: the force plate) but are never integrated.  Gravity acts on
 free particles only and is not included in ``f``: ``f`` holds contact forces.
 
-Parallelism: the particle and pair loops run over ``nchunk`` chunks with
-``prange``.  The pair loop writes each chunk's forces into its own buffer
-(``fbuf[c]``), and the buffers are summed in chunk order, so a given thread
-count gives the same bits every run; different thread counts differ only in
-the order of the sums (round-off).
+Parallelism: the particle and pair loops run over ``nchunk`` chunks.  The
+pair loop writes each chunk's forces into its own buffer (``fbuf[c]``), and
+the buffers are summed in chunk order, so a given thread count gives the
+same bits every run; different thread counts differ only in the order of
+the sums (round-off).  Each step needs two barriers (the kicks need every
+pair's force, the next pair loop every particle's new position).  The
+steps between two list builds of a dry scene without a rigid top plate run
+inside one parallel region (:func:`step_block`), whose workers take the
+chunks of each phase from an atomic ticket counter and wait for the phase
+to end; the other steps open two ``prange`` regions each
+(:func:`pair_forces`, :func:`reduce_kick`).  Both give the same bits.
 
 Blow-up checks raise a status (see :data:`STATUS`), which the Python caller
 turns into :class:`basalseis.SimulationError` naming step and particle.
@@ -32,6 +38,7 @@ turns into :class:`basalseis.SimulationError` naming step and particle.
 import numpy as np
 
 from .._numba import KERNEL, PARALLEL, SERIAL, njit, prange
+from .atomics import atomic_add, claim, wait_until
 from .contact import contact, damping_coefficient, end_correction
 from .fluid import D_TIME, P_NSUB, fluid_forces, fluid_step
 from .neighbours import build, half_box, min_image
@@ -156,186 +163,205 @@ def kick_drift(x, v, w, f, tq, invm, invi, fixed, gravity, dt, box, periodic, x_
         maxdisp[c] = worst
 
 
-def _pair_forces_for(frictional):
-    """:func:`pair_forces` compiled for one value of ``frictional``.
+def _pair_chunk_for(frictional):
+    """Chunk ``c`` of :func:`pair_forces` (list rows ``rows[c]:rows[c+1]``) as a
+    serial kernel compiled for one value of ``frictional``, which is a
+    constant of the compiled loop: a frictionless scene carries no tangential
+    branches (measured: 5 % faster pair loop)."""
 
-    ``frictional`` is a constant of the compiled loop, so a frictionless
-    scene carries no tangential branches (measured: 5 % faster pair loop)."""
+    @njit(**KERNEL)
+    def _pair_chunk(c, x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, fbuf, tbuf, box,
+                    periodic, kn, c_e, kt, etat_ratio, mu, dt, bad):
+        """The pairs of list rows ``rows[c]:rows[c+1]`` into ``fbuf[c]``, ``tbuf[c]``
+        (chunk ``c`` of :func:`pair_forces`, whose arguments these are)."""
+        hdt = 0.5 * dt
+        hbox = half_box(box, periodic)
+        fb = fbuf[c]
+        tb = tbuf[c]
+        # scratch of the row's pairs in contact: list index and separation
+        longest = 0
+        for i in range(rows[c], rows[c + 1]):
+            longest = max(longest, start[i + 1] - start[i])
+        hit = np.empty((longest + 1, 2), np.int64)
+        sep = np.empty((longest + 1, 5))
+        for i in range(rows[c], rows[c + 1]):
+            if start[i] == start[i + 1]:
+                continue
+            # quantities of particle i, loaded once per row
+            xi0 = x[i, 0]
+            xi1 = x[i, 1]
+            xi2 = x[i, 2]
+            ri = radius[i]
+            mi = invm[i]
+            vi0 = v[i, 0]
+            vi1 = v[i, 1]
+            vi2 = v[i, 2]
+            # prediction of v_i at t + dt (dashpots), see the docstring
+            pi0 = hdt * acc[i, 0]
+            pi1 = hdt * acc[i, 1]
+            pi2 = hdt * acc[i, 2]
+            wi0 = ri * w[i, 0]
+            wi1 = ri * w[i, 1]
+            wi2 = ri * w[i, 2]
+            # damping coefficients against an equal grain and a fixed one (a
+            # monodisperse bed needs no square root per contact)
+            eta_equal = damping_coefficient(mi + mi, kn, c_e)
+            eta_fixed = damping_coefficient(mi, kn, c_e)
+            qi0 = 0.0
+            qi1 = 0.0
+            qi2 = 0.0
+            if frictional:
+                qi0 = hdt * acc[i, 3]
+                qi1 = hdt * acc[i, 4]
+                qi2 = hdt * acc[i, 5]
+            # forces and torques on i, summed over the row
+            fxi = 0.0
+            fyi = 0.0
+            fzi = 0.0
+            txi = 0.0
+            tyi = 0.0
+            tzi = 0.0
+            # pass 1: separations; the pairs in contact are gathered without a
+            # branch (a branch on contact is mispredicted for about half of
+            # the listed pairs: measured 6 ns per pair)
+            nhit = 0
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                d0 = x[j, 0] - xi0
+                d1 = x[j, 1] - xi1
+                d2 = x[j, 2] - xi2
+                d0 = min_image(d0, box[0], hbox[0])
+                d1 = min_image(d1, box[1], hbox[1])
+                d2 = min_image(d2, box[2], hbox[2])
+                rj = radius[j]
+                rsum = ri + rj
+                dist2 = d0 * d0 + d1 * d1 + d2 * d2
+                hit[nhit, 0] = k
+                hit[nhit, 1] = j
+                sep[nhit, 0] = d0
+                sep[nhit, 1] = d1
+                sep[nhit, 2] = d2
+                sep[nhit, 3] = dist2
+                sep[nhit, 4] = rj
+                apart = dist2 >= rsum * rsum
+                nhit += 1 - np.int64(apart)
+                if apart & touch[k]:  # no short circuit: one branch, rarely taken
+                    if dt > 0.0:
+                        # the contact ended during the last step
+                        touch[k] = False
+                        if frictional:
+                            hist[k, 0] = 0.0
+                            hist[k, 1] = 0.0
+                            hist[k, 2] = 0.0
+                        dist = np.sqrt(dist2)
+                        inv = 1.0 / dist
+                        nx = d0 * inv
+                        ny = d1 * inv
+                        nz = d2 * inv
+                        un = ((vi0 - v[j, 0]) * nx + (vi1 - v[j, 1]) * ny
+                              + (vi2 - v[j, 2]) * nz)
+                        eta_n = c_e * np.sqrt(kn / (mi + invm[j]))
+                        fn = end_correction(dist - rsum, un, kn, eta_n, dt)
+                        if fn != 0.0:
+                            fxi -= fn * nx
+                            fyi -= fn * ny
+                            fzi -= fn * nz
+                            fb[j, 0] += fn * nx
+                            fb[j, 1] += fn * ny
+                            fb[j, 2] += fn * nz
+            # pass 2: the contacts
+            for q in range(nhit):
+                k = hit[q, 0]
+                j = hit[q, 1]
+                d0 = sep[q, 0]
+                d1 = sep[q, 1]
+                d2 = sep[q, 2]
+                dist2 = sep[q, 3]
+                rj = sep[q, 4]
+                rsum = ri + rj
+                ur0 = vi0 - v[j, 0]
+                ur1 = vi1 - v[j, 1]
+                ur2 = vi2 - v[j, 2]
+                dist = np.sqrt(dist2)
+                delta = rsum - dist
+                mj = invm[j]
+                if delta > OVERLAP_LIMIT * 2.0 * min(ri, rj):
+                    _flag(bad, c, 2, i if mi > 0.0 else j)  # name a free one
+                inv = 1.0 / dist
+                nx = d0 * inv
+                ny = d1 * inv
+                nz = d2 * inv
+                if mj == mi:
+                    eta_n = eta_equal
+                elif mj == 0.0:
+                    eta_n = eta_fixed
+                else:
+                    eta_n = damping_coefficient(mi + mj, kn, c_e)
+                # half-step relative velocities (u: they stretch the spring) and
+                # velocities predicted at t + dt with the last accelerations (v:
+                # they drive the dashpots, second-order restitution, no dt/2 lag)
+                vr0 = ur0 + pi0 - hdt * acc[j, 0]
+                vr1 = ur1 + pi1 - hdt * acc[j, 1]
+                vr2 = ur2 + pi2 - hdt * acc[j, 2]
+                us0 = 0.0
+                us1 = 0.0
+                us2 = 0.0
+                vs0 = 0.0
+                vs1 = 0.0
+                vs2 = 0.0
+                if frictional:
+                    us0 = wi0 + rj * w[j, 0]
+                    us1 = wi1 + rj * w[j, 1]
+                    us2 = wi2 + rj * w[j, 2]
+                    vs0 = us0 + qi0 + hdt * acc[j, 3]
+                    vs1 = us1 + qi1 + hdt * acc[j, 4]
+                    vs2 = us2 + qi2 + hdt * acc[j, 5]
+                fresh = not touch[k]
+                if fresh and dt > 0.0:
+                    touch[k] = True
+                fx, fy, fz, cx, cy, cz, fn = contact(
+                    nx, ny, nz, delta, vr0, vr1, vr2, vs0, vs1, vs2,
+                    ur0, ur1, ur2, us0, us1, us2,
+                    eta_n, kn, kt, etat_ratio, mu, dt, hist, k, frictional, fresh)
+                fxi += fx
+                fyi += fy
+                fzi += fz
+                fb[j, 0] -= fx
+                fb[j, 1] -= fy
+                fb[j, 2] -= fz
+                if frictional:
+                    txi += ri * cx
+                    tyi += ri * cy
+                    tzi += ri * cz
+                    tb[j, 0] += rj * cx
+                    tb[j, 1] += rj * cy
+                    tb[j, 2] += rj * cz
+            fb[i, 0] += fxi
+            fb[i, 1] += fyi
+            fb[i, 2] += fzi
+            if frictional:
+                tb[i, 0] += txi
+                tb[i, 1] += tyi
+                tb[i, 2] += tzi
+
+    return _pair_chunk
+
+
+_PAIR_CHUNK = {True: _pair_chunk_for(True), False: _pair_chunk_for(False)}
+
+
+def _pair_forces_for(frictional):
+    """:func:`pair_forces` compiled for one value of ``frictional`` (see
+    :func:`_pair_chunk_for`)."""
+    chunk = _PAIR_CHUNK[frictional]
 
     @njit(**PARALLEL)
     def pair_forces_(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows,
                      fbuf, tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, bad):
         """See :func:`pair_forces`."""
-        hdt = 0.5 * dt
-        hbox = half_box(box, periodic)
         for c in prange(rows.shape[0] - 1):
-            fb = fbuf[c]
-            tb = tbuf[c]
-            # scratch of the row's pairs in contact: list index and separation
-            longest = 0
-            for i in range(rows[c], rows[c + 1]):
-                longest = max(longest, start[i + 1] - start[i])
-            hit = np.empty((longest + 1, 2), np.int64)
-            sep = np.empty((longest + 1, 5))
-            for i in range(rows[c], rows[c + 1]):
-                if start[i] == start[i + 1]:
-                    continue
-                # quantities of particle i, loaded once per row
-                xi0 = x[i, 0]
-                xi1 = x[i, 1]
-                xi2 = x[i, 2]
-                ri = radius[i]
-                mi = invm[i]
-                vi0 = v[i, 0]
-                vi1 = v[i, 1]
-                vi2 = v[i, 2]
-                # prediction of v_i at t + dt (dashpots), see the docstring
-                pi0 = hdt * acc[i, 0]
-                pi1 = hdt * acc[i, 1]
-                pi2 = hdt * acc[i, 2]
-                wi0 = ri * w[i, 0]
-                wi1 = ri * w[i, 1]
-                wi2 = ri * w[i, 2]
-                # damping coefficients against an equal grain and a fixed one (a
-                # monodisperse bed needs no square root per contact)
-                eta_equal = damping_coefficient(mi + mi, kn, c_e)
-                eta_fixed = damping_coefficient(mi, kn, c_e)
-                qi0 = 0.0
-                qi1 = 0.0
-                qi2 = 0.0
-                if frictional:
-                    qi0 = hdt * acc[i, 3]
-                    qi1 = hdt * acc[i, 4]
-                    qi2 = hdt * acc[i, 5]
-                # forces and torques on i, summed over the row
-                fxi = 0.0
-                fyi = 0.0
-                fzi = 0.0
-                txi = 0.0
-                tyi = 0.0
-                tzi = 0.0
-                # pass 1: separations; the pairs in contact are gathered without a
-                # branch (a branch on contact is mispredicted for about half of
-                # the listed pairs: measured 6 ns per pair)
-                nhit = 0
-                for k in range(start[i], start[i + 1]):
-                    j = nbr[k]
-                    d0 = x[j, 0] - xi0
-                    d1 = x[j, 1] - xi1
-                    d2 = x[j, 2] - xi2
-                    d0 = min_image(d0, box[0], hbox[0])
-                    d1 = min_image(d1, box[1], hbox[1])
-                    d2 = min_image(d2, box[2], hbox[2])
-                    rj = radius[j]
-                    rsum = ri + rj
-                    dist2 = d0 * d0 + d1 * d1 + d2 * d2
-                    hit[nhit, 0] = k
-                    hit[nhit, 1] = j
-                    sep[nhit, 0] = d0
-                    sep[nhit, 1] = d1
-                    sep[nhit, 2] = d2
-                    sep[nhit, 3] = dist2
-                    sep[nhit, 4] = rj
-                    apart = dist2 >= rsum * rsum
-                    nhit += 1 - np.int64(apart)
-                    if apart & touch[k]:  # no short circuit: one branch, rarely taken
-                        if dt > 0.0:
-                            # the contact ended during the last step
-                            touch[k] = False
-                            if frictional:
-                                hist[k, 0] = 0.0
-                                hist[k, 1] = 0.0
-                                hist[k, 2] = 0.0
-                            dist = np.sqrt(dist2)
-                            inv = 1.0 / dist
-                            nx = d0 * inv
-                            ny = d1 * inv
-                            nz = d2 * inv
-                            un = ((vi0 - v[j, 0]) * nx + (vi1 - v[j, 1]) * ny
-                                  + (vi2 - v[j, 2]) * nz)
-                            eta_n = c_e * np.sqrt(kn / (mi + invm[j]))
-                            fn = end_correction(dist - rsum, un, kn, eta_n, dt)
-                            if fn != 0.0:
-                                fxi -= fn * nx
-                                fyi -= fn * ny
-                                fzi -= fn * nz
-                                fb[j, 0] += fn * nx
-                                fb[j, 1] += fn * ny
-                                fb[j, 2] += fn * nz
-                # pass 2: the contacts
-                for q in range(nhit):
-                    k = hit[q, 0]
-                    j = hit[q, 1]
-                    d0 = sep[q, 0]
-                    d1 = sep[q, 1]
-                    d2 = sep[q, 2]
-                    dist2 = sep[q, 3]
-                    rj = sep[q, 4]
-                    rsum = ri + rj
-                    ur0 = vi0 - v[j, 0]
-                    ur1 = vi1 - v[j, 1]
-                    ur2 = vi2 - v[j, 2]
-                    dist = np.sqrt(dist2)
-                    delta = rsum - dist
-                    mj = invm[j]
-                    if delta > OVERLAP_LIMIT * 2.0 * min(ri, rj):
-                        _flag(bad, c, 2, i if mi > 0.0 else j)  # name a free one
-                    inv = 1.0 / dist
-                    nx = d0 * inv
-                    ny = d1 * inv
-                    nz = d2 * inv
-                    if mj == mi:
-                        eta_n = eta_equal
-                    elif mj == 0.0:
-                        eta_n = eta_fixed
-                    else:
-                        eta_n = damping_coefficient(mi + mj, kn, c_e)
-                    # half-step relative velocities (u: they stretch the spring) and
-                    # velocities predicted at t + dt with the last accelerations (v:
-                    # they drive the dashpots, second-order restitution, no dt/2 lag)
-                    vr0 = ur0 + pi0 - hdt * acc[j, 0]
-                    vr1 = ur1 + pi1 - hdt * acc[j, 1]
-                    vr2 = ur2 + pi2 - hdt * acc[j, 2]
-                    us0 = 0.0
-                    us1 = 0.0
-                    us2 = 0.0
-                    vs0 = 0.0
-                    vs1 = 0.0
-                    vs2 = 0.0
-                    if frictional:
-                        us0 = wi0 + rj * w[j, 0]
-                        us1 = wi1 + rj * w[j, 1]
-                        us2 = wi2 + rj * w[j, 2]
-                        vs0 = us0 + qi0 + hdt * acc[j, 3]
-                        vs1 = us1 + qi1 + hdt * acc[j, 4]
-                        vs2 = us2 + qi2 + hdt * acc[j, 5]
-                    fresh = not touch[k]
-                    if fresh and dt > 0.0:
-                        touch[k] = True
-                    fx, fy, fz, cx, cy, cz, fn = contact(
-                        nx, ny, nz, delta, vr0, vr1, vr2, vs0, vs1, vs2,
-                        ur0, ur1, ur2, us0, us1, us2,
-                        eta_n, kn, kt, etat_ratio, mu, dt, hist, k, frictional, fresh)
-                    fxi += fx
-                    fyi += fy
-                    fzi += fz
-                    fb[j, 0] -= fx
-                    fb[j, 1] -= fy
-                    fb[j, 2] -= fz
-                    if frictional:
-                        txi += ri * cx
-                        tyi += ri * cy
-                        tzi += ri * cz
-                        tb[j, 0] += rj * cx
-                        tb[j, 1] += rj * cy
-                        tb[j, 2] += rj * cz
-                fb[i, 0] += fxi
-                fb[i, 1] += fyi
-                fb[i, 2] += fzi
-                if frictional:
-                    tb[i, 0] += txi
-                    tb[i, 1] += tyi
-                    tb[i, 2] += tzi
+            chunk(c, x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, fbuf, tbuf, box,
+                  periodic, kn, c_e, kt, etat_ratio, mu, dt, bad)
 
     return pair_forces_
 
@@ -400,6 +426,155 @@ def accelerations(f, tq, invm, invi, radius, gravity, acc):
                           invi, radius, gravity, acc)
 
 
+@njit(**KERNEL)
+def _reduce_chunk(c, x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt,
+                  bounds, walls, law, hdt, frictional, kick, bad,
+                  drift, box, periodic, x_build, half_skin2, maxdisp, fext):
+    """Chunk ``c`` of :func:`reduce_kick` (particles ``bounds[c]:bounds[c+1]``),
+    whose arguments these are, with ``walls = (wall_axis, wall_pos, wall_sign,
+    wall_hist, wall_fbuf)`` and ``law = (kn, c_e, kt, etat_ratio, mu)`` packed
+    (Numba inlines a call of at most 30 arguments)."""
+    wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf = walls
+    kn, c_e, kt, etat_ratio, mu = law
+    nchunk = fbuf.shape[0]
+    wet = fext.shape[0] > 0
+    nwall = wall_axis.shape[0]
+    hbox = half_box(box, periodic)
+    half = 0.5 * dt
+    for q in range(nwall):
+        wall_fbuf[c, q, 0] = 0.0
+        wall_fbuf[c, q, 1] = 0.0
+        wall_fbuf[c, q, 2] = 0.0
+    worst = 0.0
+    for i in range(bounds[c], bounds[c + 1]):
+        fx = 0.0
+        fy = 0.0
+        fz = 0.0
+        tx = 0.0
+        ty = 0.0
+        tz = 0.0
+        for t in range(nchunk):
+            fx += fbuf[t, i, 0]
+            fy += fbuf[t, i, 1]
+            fz += fbuf[t, i, 2]
+            fbuf[t, i, 0] = 0.0
+            fbuf[t, i, 1] = 0.0
+            fbuf[t, i, 2] = 0.0
+        if frictional:
+            for t in range(nchunk):
+                tx += tbuf[t, i, 0]
+                ty += tbuf[t, i, 1]
+                tz += tbuf[t, i, 2]
+                tbuf[t, i, 0] = 0.0
+                tbuf[t, i, 1] = 0.0
+                tbuf[t, i, 2] = 0.0
+        if not fixed[i]:
+            ri = radius[i]
+            for q in range(nwall):
+                a = wall_axis[q]
+                gap = wall_sign[q] * (x[i, a] - wall_pos[q])
+                delta = ri - gap
+                k = i * nwall + q
+                if delta <= 0.0:
+                    if frictional:
+                        wall_hist[k, 0] = 0.0
+                        wall_hist[k, 1] = 0.0
+                        wall_hist[k, 2] = 0.0
+                    if hdt > 0.0:
+                        # approach velocity towards the wall over the last step
+                        un = -wall_sign[q] * v[i, a]
+                        fn = end_correction(-delta, un, kn, c_e * np.sqrt(kn / invm[i]),
+                                            hdt)
+                        if fn != 0.0:
+                            fa = wall_sign[q] * fn
+                            if a == 0:
+                                fx += fa
+                            elif a == 1:
+                                fy += fa
+                            else:
+                                fz += fa
+                            wall_fbuf[c, q, a] -= fa
+                    continue
+                if delta > OVERLAP_LIMIT * 2.0 * ri:
+                    _flag(bad, c, 2, i)
+                nx = 0.0
+                ny = 0.0
+                nz = 0.0
+                if a == 0:
+                    nx = -wall_sign[q]
+                elif a == 1:
+                    ny = -wall_sign[q]
+                else:
+                    nz = -wall_sign[q]
+                # dashpots see velocities predicted at t + dt (see pair_forces)
+                p = 0.5 * hdt
+                wfx, wfy, wfz, cx, cy, cz, fn = contact(
+                    nx, ny, nz, delta,
+                    v[i, 0] + p * acc[i, 0],
+                    v[i, 1] + p * acc[i, 1],
+                    v[i, 2] + p * acc[i, 2],
+                    ri * w[i, 0] + p * acc[i, 3],
+                    ri * w[i, 1] + p * acc[i, 4],
+                    ri * w[i, 2] + p * acc[i, 5],
+                    v[i, 0], v[i, 1], v[i, 2], ri * w[i, 0], ri * w[i, 1], ri * w[i, 2],
+                    damping_coefficient(invm[i], kn, c_e), kn, kt, etat_ratio, mu, hdt,
+                    wall_hist, k,
+                    frictional, True)
+                fx += wfx
+                fy += wfy
+                fz += wfz
+                tx += ri * cx
+                ty += ri * cy
+                tz += ri * cz
+                wall_fbuf[c, q, 0] -= wfx
+                wall_fbuf[c, q, 1] -= wfy
+                wall_fbuf[c, q, 2] -= wfz
+        if fixed[i] or not drift:
+            f[i, 0] = fx
+            f[i, 1] = fy
+            f[i, 2] = fz
+            tq[i, 0] = tx
+            tq[i, 1] = ty
+            tq[i, 2] = tz
+        if not fixed[i]:
+            _acceleration_one(i, fx, fy, fz, tx, ty, tz, invm, invi, radius, gravity, acc)
+        if kick and not fixed[i]:
+            if wet:
+                fx += fext[i, 0]
+                fy += fext[i, 1]
+                fz += fext[i, 2]
+            mi = invm[i]
+            a0 = half * (fx * mi + gravity[0])
+            a1 = half * (fy * mi + gravity[1])
+            a2 = half * (fz * mi + gravity[2])
+            hi = half * invi[i]
+            b0 = hi * tx
+            b1 = hi * ty
+            b2 = hi * tz
+            v0 = v[i, 0] + a0
+            v1 = v[i, 1] + a1
+            v2 = v[i, 2] + a2
+            w0 = w[i, 0] + b0
+            w1 = w[i, 1] + b1
+            w2 = w[i, 2] + b2
+            if drift:
+                # the next step's half kick (same force) and drift, in registers
+                d2 = _drift_one(i, c, x, v, w, v0 + a0, v1 + a1, v2 + a2, w0 + b0,
+                                w1 + b1, w2 + b2, dt, box, periodic, hbox, x_build,
+                                half_skin2, bad)
+                if d2 > worst:
+                    worst = d2
+            else:
+                v[i, 0] = v0
+                v[i, 1] = v1
+                v[i, 2] = v2
+                w[i, 0] = w0
+                w[i, 1] = w1
+                w[i, 2] = w2
+    if drift:
+        maxdisp[c] = worst
+
+
 @njit(**PARALLEL)
 def reduce_kick(x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt, bounds,
                 wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
@@ -424,144 +599,12 @@ def reduce_kick(x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, grav
     Wall contacts predict velocities from ``acc`` (the last step's).  This
     saved 3 % of a step on the 1k bed and 4-6 % on the 10k bed (one thread).
     """
-    nchunk = fbuf.shape[0]
-    wet = fext.shape[0] > 0
-    nwall = wall_axis.shape[0]
-    hbox = half_box(box, periodic)
-    half = 0.5 * dt
+    walls = (wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf)
+    law = (kn, c_e, kt, etat_ratio, mu)
     for c in prange(bounds.shape[0] - 1):
-        for q in range(nwall):
-            wall_fbuf[c, q, 0] = 0.0
-            wall_fbuf[c, q, 1] = 0.0
-            wall_fbuf[c, q, 2] = 0.0
-        worst = 0.0
-        for i in range(bounds[c], bounds[c + 1]):
-            fx = 0.0
-            fy = 0.0
-            fz = 0.0
-            tx = 0.0
-            ty = 0.0
-            tz = 0.0
-            for t in range(nchunk):
-                fx += fbuf[t, i, 0]
-                fy += fbuf[t, i, 1]
-                fz += fbuf[t, i, 2]
-                fbuf[t, i, 0] = 0.0
-                fbuf[t, i, 1] = 0.0
-                fbuf[t, i, 2] = 0.0
-            if frictional:
-                for t in range(nchunk):
-                    tx += tbuf[t, i, 0]
-                    ty += tbuf[t, i, 1]
-                    tz += tbuf[t, i, 2]
-                    tbuf[t, i, 0] = 0.0
-                    tbuf[t, i, 1] = 0.0
-                    tbuf[t, i, 2] = 0.0
-            if not fixed[i]:
-                ri = radius[i]
-                for q in range(nwall):
-                    a = wall_axis[q]
-                    gap = wall_sign[q] * (x[i, a] - wall_pos[q])
-                    delta = ri - gap
-                    k = i * nwall + q
-                    if delta <= 0.0:
-                        if frictional:
-                            wall_hist[k, 0] = 0.0
-                            wall_hist[k, 1] = 0.0
-                            wall_hist[k, 2] = 0.0
-                        if hdt > 0.0:
-                            # approach velocity towards the wall over the last step
-                            un = -wall_sign[q] * v[i, a]
-                            fn = end_correction(-delta, un, kn, c_e * np.sqrt(kn / invm[i]),
-                                                hdt)
-                            if fn != 0.0:
-                                fa = wall_sign[q] * fn
-                                if a == 0:
-                                    fx += fa
-                                elif a == 1:
-                                    fy += fa
-                                else:
-                                    fz += fa
-                                wall_fbuf[c, q, a] -= fa
-                        continue
-                    if delta > OVERLAP_LIMIT * 2.0 * ri:
-                        _flag(bad, c, 2, i)
-                    nx = 0.0
-                    ny = 0.0
-                    nz = 0.0
-                    if a == 0:
-                        nx = -wall_sign[q]
-                    elif a == 1:
-                        ny = -wall_sign[q]
-                    else:
-                        nz = -wall_sign[q]
-                    # dashpots see velocities predicted at t + dt (see pair_forces)
-                    p = 0.5 * hdt
-                    wfx, wfy, wfz, cx, cy, cz, fn = contact(
-                        nx, ny, nz, delta,
-                        v[i, 0] + p * acc[i, 0],
-                        v[i, 1] + p * acc[i, 1],
-                        v[i, 2] + p * acc[i, 2],
-                        ri * w[i, 0] + p * acc[i, 3],
-                        ri * w[i, 1] + p * acc[i, 4],
-                        ri * w[i, 2] + p * acc[i, 5],
-                        v[i, 0], v[i, 1], v[i, 2], ri * w[i, 0], ri * w[i, 1], ri * w[i, 2],
-                        damping_coefficient(invm[i], kn, c_e), kn, kt, etat_ratio, mu, hdt,
-                        wall_hist, k,
-                        frictional, True)
-                    fx += wfx
-                    fy += wfy
-                    fz += wfz
-                    tx += ri * cx
-                    ty += ri * cy
-                    tz += ri * cz
-                    wall_fbuf[c, q, 0] -= wfx
-                    wall_fbuf[c, q, 1] -= wfy
-                    wall_fbuf[c, q, 2] -= wfz
-            if fixed[i] or not drift:
-                f[i, 0] = fx
-                f[i, 1] = fy
-                f[i, 2] = fz
-                tq[i, 0] = tx
-                tq[i, 1] = ty
-                tq[i, 2] = tz
-            if not fixed[i]:
-                _acceleration_one(i, fx, fy, fz, tx, ty, tz, invm, invi, radius, gravity, acc)
-            if kick and not fixed[i]:
-                if wet:
-                    fx += fext[i, 0]
-                    fy += fext[i, 1]
-                    fz += fext[i, 2]
-                mi = invm[i]
-                a0 = half * (fx * mi + gravity[0])
-                a1 = half * (fy * mi + gravity[1])
-                a2 = half * (fz * mi + gravity[2])
-                hi = half * invi[i]
-                b0 = hi * tx
-                b1 = hi * ty
-                b2 = hi * tz
-                v0 = v[i, 0] + a0
-                v1 = v[i, 1] + a1
-                v2 = v[i, 2] + a2
-                w0 = w[i, 0] + b0
-                w1 = w[i, 1] + b1
-                w2 = w[i, 2] + b2
-                if drift:
-                    # the next step's half kick (same force) and drift, in registers
-                    d2 = _drift_one(i, c, x, v, w, v0 + a0, v1 + a1, v2 + a2, w0 + b0,
-                                    w1 + b1, w2 + b2, dt, box, periodic, hbox, x_build,
-                                    half_skin2, bad)
-                    if d2 > worst:
-                        worst = d2
-                else:
-                    v[i, 0] = v0
-                    v[i, 1] = v1
-                    v[i, 2] = v2
-                    w[i, 0] = w0
-                    w[i, 1] = w1
-                    w[i, 2] = w2
-        if drift:
-            maxdisp[c] = worst
+        _reduce_chunk(c, x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt,
+                      bounds, walls, law, hdt, frictional, kick, bad,
+                      drift, box, periodic, x_build, half_skin2, maxdisp, fext)
 
 
 @njit(**SERIAL)
@@ -596,12 +639,161 @@ def _report(status, code, step, particle):
     status[2] = particle
 
 
+#: Indices of :func:`step_block`'s ticket counter and completion counter in
+#: its int64 ``counter`` array (on different cache lines).
+TICKET = 0
+DONE = 8
+
+
+@njit(**SERIAL)
+def _tile_task(f, plate_idx, plate_tile, tile_now, tile_acc):
+    """One step's force-plate tiles: ``tile_now`` [N], added to ``tile_acc``."""
+    tile_now[:] = 0.0
+    tile_forces(f, plate_idx, plate_tile, tile_now)
+    tile_acc += tile_now
+
+
+@njit(**SERIAL)
+def _worst(maxdisp):
+    return maxdisp.max()
+
+
+def _step_block_for(frictional):
+    """:func:`step_block` compiled for one value of ``frictional``."""
+    chunk = _PAIR_CHUNK[frictional]
+
+    @njit(**PARALLEL)
+    def step_block_(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity, dt,
+                    box, periodic, x_build, half_skin2, start, nbr, hist, touch, rows, fbuf,
+                    tbuf, bounds, walls, law, tiles, maxdisp, bad, fext, counter):
+        """See :func:`step_block`."""
+        kn, c_e, kt, etat_ratio, mu = law
+        plate_idx, plate_tile, tile_now, tile_acc = tiles
+        nchunk = bounds.shape[0] - 1
+        has_plate = plate_idx.shape[0] > 0
+        for worker in prange(nchunk):
+            end = 0
+            for j in range(s0, last + 1):
+                # phase A: the pairs of step j, and the force plate's tiles of step j - 1
+                ntask = nchunk
+                if has_plate and j > s0:
+                    ntask += 1
+                first = end
+                end += ntask
+                while True:
+                    ticket = claim(counter, TICKET, end)
+                    if ticket < 0:
+                        break
+                    c = ticket - first
+                    if c < nchunk:
+                        chunk(c, x, v, w, acc, radius, invm, start, nbr, hist, touch, rows,
+                              fbuf, tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, bad)
+                    else:
+                        _tile_task(f, plate_idx, plate_tile, tile_now, tile_acc)
+                    atomic_add(counter, DONE, 1)
+                wait_until(counter, DONE, end)
+                if _first_bad(bad)[0] != 0:
+                    break
+                # phase B: sums, kicks, and (but after the block's last step) the next drift
+                fused = j < last
+                first = end
+                end += nchunk
+                while True:
+                    ticket = claim(counter, TICKET, end)
+                    if ticket < 0:
+                        break
+                    _reduce_chunk(ticket - first, x, v, w, f, tq, acc, fbuf, tbuf, invm, invi,
+                                  radius, fixed, gravity, dt, bounds, walls, law, dt,
+                                  frictional, True, bad, fused, box, periodic, x_build,
+                                  half_skin2, maxdisp, fext)
+                    atomic_add(counter, DONE, 1)
+                wait_until(counter, DONE, end)
+                if _first_bad(bad)[0] != 0:
+                    break
+                if fused and _worst(maxdisp) > half_skin2:
+                    break  # the list must be rebuilt
+
+    return step_block_
+
+
+_STEP_BLOCK_FRICTIONAL = _step_block_for(True)
+_STEP_BLOCK_SMOOTH = _step_block_for(False)
+
+
+@njit(**SERIAL)
+def step_block(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity, dt, box,
+               periodic, x_build, half_skin2, start, nbr, hist, touch, rows, fbuf, tbuf,
+               bounds, walls, law, tiles, maxdisp, bad, fext, frictional):
+    """Steps ``s0`` to at most ``last`` of :func:`advance` in one parallel region.
+
+    Each step is two phases, the pair loop (:func:`pair_forces`, one task
+    per chunk, plus the force plate's tiles of the step before) and the
+    particle pass (:func:`reduce_kick`, fused with the next step's kick and
+    drift except at ``last``).  The ``nchunk`` workers of the region take
+    the tasks of a phase through an atomic ticket counter
+    (:mod:`basalseis.dem.atomics`) and wait until every task of the phase
+    is done before the next.  A worker takes only tickets of the phase it
+    is in, so one worker alone finishes the block if the other never starts
+    (the threading layer does not promise that they run at once): the block
+    cannot deadlock.  A task always writes the buffers of its chunk, never
+    of its worker, so the results are the bits of :func:`advance`'s
+    two-region loop (same chunks, same arithmetic, same order of sums).
+
+    The block ends after the particle pass of step ``last``, or earlier
+    after a phase that flagged a blow-up, or after a fused particle pass
+    after which some particle has moved more than half the skin (the list
+    must be rebuilt).  ``walls = (wall_axis, wall_pos, wall_sign, wall_hist,
+    wall_fbuf)``, ``law = (kn, c_e, kt, etat_ratio, mu)``, ``tiles =
+    (plate_idx, plate_tile, tile_now, tile_acc)``; only dry scenes without
+    a rigid top plate run here (``fext`` is empty).
+
+    Returns
+    -------
+    j : int
+        The last step that ran (at least partly).
+    complete : bool
+        Whether its particle pass ran (False: the pair loop flagged a
+        blow-up and the block stopped there).
+
+    Why: a parallel region costs 6-9 us on Numba's TBB layer
+    (``benchmarks/fork_join.py``), two per step, against 0.3 us per phase
+    here; README, "Performance".
+    """
+    counter = np.zeros(16, np.int64)
+    if frictional:
+        _STEP_BLOCK_FRICTIONAL(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity,
+                               dt, box, periodic, x_build, half_skin2, start, nbr, hist, touch,
+                               rows, fbuf, tbuf, bounds, walls, law, tiles, maxdisp, bad, fext,
+                               counter)
+    else:
+        _STEP_BLOCK_SMOOTH(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity,
+                           dt, box, periodic, x_build, half_skin2, start, nbr, hist, touch,
+                           rows, fbuf, tbuf, bounds, walls, law, tiles, maxdisp, bad, fext,
+                           counter)
+    # which phase the block stopped after, from the number of tasks done
+    nchunk = bounds.shape[0] - 1
+    has_plate = tiles[0].shape[0] > 0
+    done = counter[DONE]
+    end = 0
+    for j in range(s0, last + 1):
+        end += nchunk
+        if has_plate and j > s0:
+            end += 1
+        if done == end:
+            return j, False
+        end += nchunk
+        if done == end:
+            return j, True
+    return last, True
+
+
+
 @njit(**SERIAL)
 def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, dt,
             box, periodic, ncell, skin, x_build, start, nbr, hist, touch, rows, fbuf, tbuf,
             bounds, kn, c_e, kt, etat_ratio, mu, frictional,
             wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf, plates, record, status,
-            fluid):
+            fluid, one_region):
     """Advance the system by ``nsteps`` velocity-Verlet steps.
 
     Arrays are updated in place; the (possibly rebuilt) neighbour list is
@@ -630,6 +822,11 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
     every ``params[P_NSUB]`` steps (counted from step 0) the fluid advances
     by one fluid step (sub-cycling).
 
+    With ``one_region`` the runs of steps between two list builds (and
+    sample instants) of a dry scene without a rigid top plate go through
+    :func:`step_block`, one parallel region per run instead of two per step;
+    the results are the same bits.
+
     Returns
     -------
     start, nbr, hist, touch, rows, steps_done
@@ -649,7 +846,12 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
     accelerations(f, tq, invm, invi, radius, gravity, acc)
     status[0] = 0
     fused = False
-    for s in range(nsteps):
+    walls = (wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf)
+    law = (kn, c_e, kt, etat_ratio, mu)
+    tiles = (plate_idx, plate_tile, tile_now, tile_acc)
+    blocks = one_region and not wet and not has_rigid
+    s = 0
+    while s < nsteps:
         if not fused:
             kick_drift(x, v, w, f, tq, invm, invi, fixed, gravity, dt, box, periodic, x_build,
                        half_skin2, bounds, maxdisp, bad, fext)
@@ -672,26 +874,42 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
             maxdisp[:] = 0.0
             rigid[6:9] = 0.0
             status[3] += 1
-        pair_forces(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows,
-                    fbuf, tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, frictional, bad)
-        code, particle = _first_bad(bad)
-        if code != 0:
-            _report(status, code, step0 + s, particle)
-            return start, nbr, hist, touch, rows, s
-        if wet:
-            fluid_forces(x, v, radius, fixed, fparams, fcells, fext, dt, fdiag)
-            fdiag[D_TIME] += dt
-            if (step0 + s + 1) % nsub == 0:
-                fluid_step(x, v, radius, fparams, fcells, gravity, fdiag, status)
-                if status[0] != 0:
-                    status[1] = step0 + s
-                    return start, nbr, hist, touch, rows, s
-        sample = n_per_sample > 0 and (s + 1) % n_per_sample == 0
-        fused = s + 1 < nsteps and not sample
-        reduce_kick(x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt,
-                    bounds, wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
-                    kn, c_e, kt, etat_ratio, mu, dt, frictional, True, bad,
-                    fused, box, periodic, x_build, half_skin2, maxdisp, fext)
+        last = nsteps - 1  # the last step before the next sample instant, or the last
+        if n_per_sample > 0:
+            last = min(last, (s // n_per_sample + 1) * n_per_sample - 1)
+        if blocks and last > s:
+            s, complete = step_block(s, last, x, v, w, f, tq, acc, invm, invi, radius, fixed,
+                                     gravity, dt, box, periodic, x_build, half_skin2, start,
+                                     nbr, hist, touch, rows, fbuf, tbuf, bounds, walls, law,
+                                     tiles, maxdisp, bad, fext, frictional)
+            if not complete:
+                code, particle = _first_bad(bad)
+                _report(status, code, step0 + s, particle)
+                return start, nbr, hist, touch, rows, s
+            sample = n_per_sample > 0 and (s + 1) % n_per_sample == 0
+            fused = s + 1 < nsteps and not sample
+        else:
+            pair_forces(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows,
+                        fbuf, tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, frictional,
+                        bad)
+            code, particle = _first_bad(bad)
+            if code != 0:
+                _report(status, code, step0 + s, particle)
+                return start, nbr, hist, touch, rows, s
+            if wet:
+                fluid_forces(x, v, radius, fixed, fparams, fcells, fext, dt, fdiag)
+                fdiag[D_TIME] += dt
+                if (step0 + s + 1) % nsub == 0:
+                    fluid_step(x, v, radius, fparams, fcells, gravity, fdiag, status)
+                    if status[0] != 0:
+                        status[1] = step0 + s
+                        return start, nbr, hist, touch, rows, s
+            sample = n_per_sample > 0 and (s + 1) % n_per_sample == 0
+            fused = s + 1 < nsteps and not sample
+            reduce_kick(x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt,
+                        bounds, wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
+                        kn, c_e, kt, etat_ratio, mu, dt, frictional, True, bad,
+                        fused, box, periodic, x_build, half_skin2, maxdisp, fext)
         if has_rigid:
             rigid_contact_force(f, rigid_idx, rigid)
             rigid_half_kick(rigid, dt)
@@ -719,6 +937,7 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
             if code != 0:
                 _report(status, code, step0 + s, particle)
                 return start, nbr, hist, touch, rows, s + 1
+        s += 1
     return start, nbr, hist, touch, rows, nsteps
 
 

@@ -7,7 +7,7 @@ import numpy as np
 
 from .. import _numba
 from ..errors import SimulationError
-from . import engine
+from . import atomics, engine
 from . import fluid as fluid_kernels
 from .material import Material
 from .neighbours import build, cells_for, overlapping
@@ -141,6 +141,10 @@ class System:
         if not (isinstance(skin, (int, float)) and math.isfinite(skin) and skin > 0):
             raise ValueError(f"skin must be a finite length > 0 m, got {skin!r}")
         self.skin = float(skin)
+        #: Run the steps between list builds in one parallel region
+        #: (:func:`basalseis.dem.engine.step_block`; same bits as False, which
+        #: opens two regions per step).  False where ``sched_yield`` is missing.
+        self.one_region = atomics.AVAILABLE
         self.time = 0.0
         self.step = 0
         self.rebuilds = 0
@@ -1089,5 +1093,5 @@ class System:
             mat.damping_factor, mat.kt, mat.etat_ratio, mat.friction, mat.frictional,
             self._wall_axis,
             self._wall_pos, self._wall_sign, self._wall_hist, self._wall_fbuf, plates, record,
-            status, self._fluid_tuple())
+            status, self._fluid_tuple(), bool(self.one_region))
         return done

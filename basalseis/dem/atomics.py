@@ -1,0 +1,148 @@
+"""Atomic counters and a polite spin wait, for the engine's one-region step loop.
+
+:func:`basalseis.dem.engine.advance` can run many time steps inside one
+parallel region (:func:`basalseis.dem.engine.step_block`), with the workers
+handing out the chunks of each phase through an atomic ticket counter
+instead of opening a new parallel region per phase.  Numba has no atomics
+of its own, so these are LLVM instructions emitted through
+``numba.extending.intrinsic`` (LLVM Language Reference, "atomicrmw",
+"cmpxchg", "load atomic"):
+
+* :func:`atomic_add` -- ``atomicrmw add``, sequentially consistent; returns
+  the old value;
+* :func:`atomic_cas` -- ``cmpxchg``, sequentially consistent; returns the
+  old value (the swap happened when it equals ``expected``);
+* :func:`atomic_load` -- ``load atomic ... acquire``: what the writer did
+  before its release (every read-modify-write above is one) is visible after
+  it;
+* :func:`cpu_relax` -- x86's ``pause`` in a spin loop (nothing elsewhere);
+* :func:`os_yield` -- POSIX ``sched_yield()``, resolved by name when the
+  kernel is linked, so cached kernels stay valid across processes (a ctypes
+  pointer would be baked in as an address).
+
+All counters are int64 array elements.  :data:`AVAILABLE` is False where
+``sched_yield`` is not a C library symbol (Windows); the engine then keeps
+its two parallel regions per step.
+"""
+import platform
+import sys
+
+from llvmlite import ir
+from numba import types
+from numba.core import cgutils
+from numba.extending import intrinsic
+
+from .._numba import SERIAL, njit
+
+#: Whether the one-region step loop can run here (``sched_yield`` exists).
+AVAILABLE = sys.platform != "win32"
+_X86 = platform.machine().lower() in ("x86_64", "amd64", "i386", "i686", "x86")
+#: Spins (each a ``pause`` on x86, about 10-140 cycles) before a waiting
+#: worker starts yielding its core at every check (a few microseconds: the
+#: phases of a balanced step end within about that of each other).
+SPINS_BEFORE_YIELD = 200
+
+
+def _pointer(context, builder, arrayty, array, index):
+    ary = context.make_array(arrayty)(context, builder, array)
+    return cgutils.get_item_pointer(context, builder, arrayty, ary, [index])
+
+
+@intrinsic
+def atomic_add(typingctx, array, index, value):
+    """``old = array[index]; array[index] += value`` atomically; returns ``old``."""
+    sig = types.int64(array, index, types.int64)
+
+    def codegen(context, builder, signature, args):
+        value = context.cast(builder, args[2], signature.args[2], types.int64)
+        ptr = _pointer(context, builder, signature.args[0], args[0], args[1])
+        return builder.atomic_rmw("add", ptr, value, "seq_cst")
+
+    return sig, codegen
+
+
+@intrinsic
+def atomic_cas(typingctx, array, index, expected, new):
+    """Set ``array[index] = new`` if it equals ``expected``, atomically; returns the old value."""
+    sig = types.int64(array, index, types.int64, types.int64)
+
+    def codegen(context, builder, signature, args):
+        ptr = _pointer(context, builder, signature.args[0], args[0], args[1])
+        old = builder.cmpxchg(ptr, args[2], args[3], "seq_cst", "seq_cst")
+        return builder.extract_value(old, 0)
+
+    return sig, codegen
+
+
+@intrinsic
+def atomic_load(typingctx, array, index):
+    """``array[index]``, read with acquire ordering."""
+    sig = types.int64(array, index)
+
+    def codegen(context, builder, signature, args):
+        ptr = _pointer(context, builder, signature.args[0], args[0], args[1])
+        return builder.load_atomic(ptr, "acquire", 8)
+
+    return sig, codegen
+
+
+@intrinsic
+def cpu_relax(typingctx):
+    """A spin-loop hint to the CPU (x86 ``pause``; nothing on other machines)."""
+    sig = types.void()
+
+    def codegen(context, builder, signature, args):
+        if _X86:
+            pause = cgutils.get_or_insert_function(
+                builder.module, ir.FunctionType(ir.VoidType(), []), "llvm.x86.sse2.pause")
+            builder.call(pause, [])
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+@intrinsic
+def os_yield(typingctx):
+    """``sched_yield()``: give the core to another runnable thread, if any."""
+    sig = types.int32()
+
+    def codegen(context, builder, signature, args):
+        fn = cgutils.get_or_insert_function(
+            builder.module, ir.FunctionType(ir.IntType(32), []), "sched_yield")
+        return builder.call(fn, [])
+
+    return sig, codegen
+
+
+@njit(**SERIAL)
+def wait_until(counter, index, target):
+    """Return once ``counter[index] >= target`` (acquire): spin, then yield the core.
+
+    The spin covers the usual wait, a partner a few microseconds behind; a
+    partner that lost its core (another process holds it) is waited for
+    with ``sched_yield`` at each check, so a runnable thread on this core
+    gets it.
+    """
+    spins = 0
+    while atomic_load(counter, index) < target:
+        if spins < SPINS_BEFORE_YIELD:
+            cpu_relax()
+            spins += 1
+        else:
+            os_yield()
+
+
+@njit(**SERIAL)
+def claim(counter, index, end):
+    """Take the next ticket of ``counter[index]`` if it is below ``end``; the ticket or -1.
+
+    A ticket is taken by a compare-and-swap, so the counter never passes
+    ``end``: a worker that comes late to a phase takes none of the next
+    phase's tickets.
+    """
+    while True:
+        cur = atomic_load(counter, index)
+        if cur >= end:
+            return -1
+        if atomic_cas(counter, index, cur, cur + 1) == cur:
+            return cur

@@ -1,0 +1,169 @@
+"""The one-region step loop (engine.step_block) against the two-region loop.
+
+``System.one_region`` runs the steps between list builds inside one parallel
+region whose workers take each phase's chunks from an atomic ticket counter
+(README, "Performance").  It must give the bits of the loop that opens two
+regions per step, whatever runs in the scene (friction or none, walls, a
+force plate sampled every few steps, list rebuilds), stop a blow-up at the
+same step and particle, and finish when one thread has to do every chunk
+(the threading layer does not promise that a region's workers run at once).
+"""
+import os
+import subprocess
+import sys
+
+import numba
+import numpy as np
+import pytest
+
+import basalseis
+from basalseis.dem import Material, System
+from basalseis.dem.packing import bumpy_plate
+from test_system import dense_gas
+
+D = 0.005
+R = D / 2
+
+
+def _two_chunks(sim, threads=None):
+    """Split ``sim`` into two chunks (it is too small to be split by itself), run on
+    ``threads`` threads (default: two where Numba has them)."""
+    if threads is None:
+        threads = min(2, numba.config.NUMBA_NUM_THREADS)
+    n = sim.n_particles
+    sim._layout = lambda: (2, np.linspace(0, n, 3).astype(np.int64))
+    sim._threads = lambda: threads
+    return sim
+
+
+def _state(sim):
+    return np.concatenate([sim.positions, sim.velocities, sim.omegas, sim.forces,
+                           sim.torques])
+
+
+def plate_bed(friction=0.5, seed=0):
+    """Grains falling onto a frozen bumpy force plate under a planar lid."""
+    rng = np.random.default_rng(seed)
+    mat = Material(D, 2500.0, friction=friction)
+    lx = 5 * D
+    sim = System(box=(lx, 12 * D, lx), periodic=(True, False, True), gravity=(0, -2000.0, 0),
+                 material=mat, dt_factor=20)
+    plate = bumpy_plate(lx, lx, D, relief=0.5, seed=rng)
+    sim.add_particles(plate, R, fixed=True)
+    g = (np.arange(4) + 0.6) * 1.2 * D
+    ys = plate[:, 1].max() + (1 + np.arange(5)) * 1.3 * D
+    X, Y, Z = np.meshgrid(g, ys, g, indexing="ij")
+    x = np.c_[X.ravel(), Y.ravel(), Z.ravel()]
+    sim.add_particles(x, R, velocity=rng.normal(0, 0.3, x.shape),
+                      omega=rng.normal(0, 50, x.shape))
+    sim.add_wall(1, 11 * D, normal=-1)
+    sim.set_force_plate(np.arange(len(plate)), tiles=(2, 2))
+    return sim
+
+
+@pytest.mark.parametrize("friction", [0.5, 0.0])
+def test_gas_same_bits_as_two_regions(friction):
+    """A dense gas at 1 m/s (the list is rebuilt every few dozen steps)."""
+    out = []
+    for one_region in (True, False):
+        sim = _two_chunks(dense_gas(n_side=6, restitution=0.6, friction=friction,
+                                    dt_factor=50, spacing=1.1, jitter=0.05))
+        sim.one_region = one_region
+        sim.run(steps=1500)
+        sim.run(steps=1)  # a one-step run takes the two-region path in both modes
+        sim.run(steps=700)
+        out.append((_state(sim), sim.rebuilds, sim.step))
+    assert out[0][1] == out[1][1] > 5  # the block ended at rebuilds several times
+    assert out[0][2] == out[1][2] == 2201
+    np.testing.assert_array_equal(out[0][0], out[1][0])
+
+
+def test_force_plate_records_same_bits_as_two_regions():
+    """Force-plate tiles summed inside the block (for all but its last step), sampled
+    every 7 steps, a planar lid, friction: records and state to the bit."""
+    out = []
+    for one_region in (True, False):
+        sim = _two_chunks(plate_bed())
+        sim.one_region = one_region
+        sim.run(steps=2500)  # the first grains land after about 1800 steps
+        rec = sim.record(40, 7)
+        out.append((rec, _state(sim), sim.wall_forces, sim.rebuilds))
+    a, b = out
+    assert a[3] == b[3] > 0
+    for key in ("inst", "mean", "wall", "top"):
+        np.testing.assert_array_equal(a[0][key], b[0][key])
+    assert np.abs(a[0]["mean"][:, :, 1]).max() > 0  # the grains reached the plate
+    np.testing.assert_array_equal(a[1], b[1])
+    np.testing.assert_array_equal(a[2], b[2])
+
+
+def _head_on(one_region):
+    """Two soft spheres meeting head on fast enough to overlap 10 % of d."""
+    mat = Material(D, 1050.0, kn=1e3, restitution=0.9, friction=0.0)
+    sim = System(box=(10 * D, 10 * D, 10 * D), periodic=(True, True, True),
+                 gravity=(0, 0, 0), material=mat, dt_factor=100)
+    m_eff = mat.mass / 2
+    speed = 0.1 * D / np.sqrt(m_eff / mat.kn)  # relative speed for a 10 % overlap
+    x = np.array([[3 * D, 5 * D, 5 * D], [4.2 * D, 5 * D, 5 * D], [8 * D, 8 * D, 8 * D]])
+    v = np.array([[speed / 2, 0, 0], [-speed / 2, 0, 0], [0, 0, 0]])
+    sim.add_particles(x, R, velocity=v)
+    _two_chunks(sim)
+    sim.one_region = one_region
+    with pytest.raises(basalseis.SimulationError, match="overlap") as info:
+        sim.run(steps=20000)
+    return info.value
+
+
+def _flies_out(one_region):
+    """A grain leaving a closed box upwards, without gravity."""
+    mat = Material(D, 1050.0, friction=0.0)
+    sim = System(box=(10 * D, 10 * D, 10 * D), periodic=(True, False, True),
+                 gravity=(0, 0, 0), material=mat, dt_factor=50)
+    x = np.array([[2 * D, 5 * D, 2 * D], [7 * D, 5 * D, 7 * D]])
+    sim.add_particles(x, R, velocity=np.array([[0, 0.0, 0], [0, 2.0, 0]]))
+    _two_chunks(sim)
+    sim.one_region = one_region
+    with pytest.raises(basalseis.SimulationError, match="left") as info:
+        sim.run(steps=100000)
+    return info.value
+
+
+@pytest.mark.parametrize("scene", [_head_on, _flies_out])
+def test_blow_up_stops_at_the_same_step_and_particle(scene):
+    """An overlap flagged by the pair loop (the block stops after its pair phase)
+    and a grain leaving the box in a fused drift (after a particle pass)."""
+    a = scene(True)
+    b = scene(False)
+    assert (a.step, a.particle) == (b.step, b.particle)
+    assert a.step > 10  # inside a block, not at its first step
+    assert str(a) == str(b)
+
+
+_ONE_THREAD = """
+import sys
+import numpy as np
+sys.path.insert(0, {tests!r})
+from test_step_block import _two_chunks, _state
+from test_system import dense_gas
+out = []
+for one_region in (True, False):
+    sim = _two_chunks(dense_gas(n_side=5, restitution=0.6, friction=0.5, dt_factor=50,
+                                spacing=1.1, jitter=0.05), threads=1)
+    sim.one_region = one_region
+    sim.run(steps=800)
+    out.append(_state(sim))
+assert np.array_equal(out[0], out[1])
+print("ok")
+"""
+
+
+def test_one_thread_finishes_every_chunk():
+    """Two chunks on one thread: the region's second worker starts only after the
+    first has finished, so the first must take every task of every phase alone.
+    A waiting worker that only waited would hang here (hence the subprocess and
+    its timeout)."""
+    code = _ONE_THREAD.format(tests=os.path.dirname(__file__))
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=300, cwd=os.path.dirname(__file__))
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "ok"
