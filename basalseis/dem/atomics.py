@@ -132,17 +132,30 @@ def wait_until(counter, index, target):
             os_yield()
 
 
-@njit(**SERIAL)
-def claim(counter, index, end):
-    """Take the next ticket of ``counter[index]`` if it is below ``end``; the ticket or -1.
+#: Spacing of the counters in a claim array, in int64 (one 64-byte cache line each).
+LINE = 8
 
-    A ticket is taken by a compare-and-swap, so the counter never passes
-    ``end``: a worker that comes late to a phase takes none of the next
-    phase's tickets.
+
+@njit(**SERIAL)
+def claim(slots, offset, count, first, gen):
+    """Take one of ``count`` tasks of the phase numbered ``gen`` (1, 2, ...): its index, or -1.
+
+    ``slots[LINE * (offset + k + 1)]`` holds the number of the last phase
+    whose task ``k`` was taken (``slots[0]`` is left to a completion
+    counter).  Task
+    ``k`` of phase ``gen`` is free while its slot holds ``gen - 1``, and is
+    taken by a compare-and-swap to ``gen``, so a worker that comes late to a
+    phase (its ``gen`` behind) takes nothing.  The worker tries slot
+    ``first`` and then the next ones (modulo ``count``), so each worker
+    normally runs the same chunk every phase, whose particles its core
+    holds, and takes the others' only when they come late.
     """
-    while True:
-        cur = atomic_load(counter, index)
-        if cur >= end:
-            return -1
-        if atomic_cas(counter, index, cur, cur + 1) == cur:
-            return cur
+    for k in range(count):
+        c = first + k
+        if c >= count:
+            c -= count
+        idx = LINE * (offset + c + 1)
+        if atomic_load(slots, idx) == gen - 1:
+            if atomic_cas(slots, idx, gen - 1, gen) == gen - 1:
+                return c
+    return -1

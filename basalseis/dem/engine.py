@@ -26,7 +26,7 @@ the buffers are summed in chunk order, so a given thread count gives the
 same bits every run; different thread counts differ only in the order of
 the sums (round-off).  Each step needs two barriers (the kicks need every
 pair's force, the next pair loop every particle's new position).  The
-steps between two list builds of a dry scene without a rigid top plate run
+steps between two list builds of a dry scene run
 inside one parallel region (:func:`step_block`), whose workers take the
 chunks of each phase from an atomic ticket counter and wait for the phase
 to end; the other steps open two ``prange`` regions each
@@ -38,7 +38,7 @@ turns into :class:`basalseis.SimulationError` naming step and particle.
 import numpy as np
 
 from .._numba import KERNEL, PARALLEL, SERIAL, njit, prange
-from .atomics import atomic_add, claim, wait_until
+from .atomics import LINE, atomic_add, claim, wait_until
 from .contact import contact, damping_coefficient, end_correction
 from .fluid import D_TIME, P_NSUB, fluid_forces, fluid_step
 from .neighbours import build, half_box, min_image
@@ -639,23 +639,37 @@ def _report(status, code, step, particle):
     status[2] = particle
 
 
-#: Indices of :func:`step_block`'s ticket counter and completion counter in
-#: its int64 ``counter`` array (on different cache lines).
-TICKET = 0
-DONE = 8
+@njit(**SERIAL)
+def _after_kick(fused, x, v, f, dt, box, periodic, plates):
+    """What :func:`advance` does after a step's particle pass, but the sampling:
+    the rigid top plate's force, kicks and drift, and the force plate's tiles.
+
+    ``plates = (plate_idx, plate_tile, tile_now, tile_acc, rigid_idx, rigid)``
+    (empty index arrays: no plate of that kind); ``fused`` as in
+    :func:`reduce_kick` (the top plate then also takes the next step's half
+    kick and drift).
+    """
+    plate_idx, plate_tile, tile_now, tile_acc, rigid_idx, rigid = plates
+    has_rigid = rigid_idx.shape[0] > 0
+    if has_rigid:
+        rigid_contact_force(f, rigid_idx, rigid)
+        rigid_half_kick(rigid, dt)
+    if plate_idx.shape[0] > 0:
+        tile_now[:] = 0.0
+        tile_forces(f, plate_idx, plate_tile, tile_now)
+        tile_acc += tile_now
+    if fused and has_rigid:
+        rigid_half_kick(rigid, dt)
+        move_rigid(x, v, rigid_idx, rigid, dt, box, periodic)
 
 
 @njit(**SERIAL)
-def _tile_task(f, plate_idx, plate_tile, tile_now, tile_acc):
-    """One step's force-plate tiles: ``tile_now`` [N], added to ``tile_acc``."""
-    tile_now[:] = 0.0
-    tile_forces(f, plate_idx, plate_tile, tile_now)
-    tile_acc += tile_now
-
-
-@njit(**SERIAL)
-def _worst(maxdisp):
-    return maxdisp.max()
+def _worst(maxdisp, rigid, has_rigid):
+    """The largest squared displacement since the list build [m^2] (top plate included)."""
+    worst = maxdisp.max()
+    if has_rigid:
+        worst = max(worst, rigid[6] ** 2 + rigid[7] ** 2 + rigid[8] ** 2)
+    return worst
 
 
 def _step_block_for(frictional):
@@ -665,52 +679,55 @@ def _step_block_for(frictional):
     @njit(**PARALLEL)
     def step_block_(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity, dt,
                     box, periodic, x_build, half_skin2, start, nbr, hist, touch, rows, fbuf,
-                    tbuf, bounds, walls, law, tiles, maxdisp, bad, fext, counter):
+                    tbuf, bounds, walls, law, plates, maxdisp, bad, fext, counter):
         """See :func:`step_block`."""
         kn, c_e, kt, etat_ratio, mu = law
-        plate_idx, plate_tile, tile_now, tile_acc = tiles
+        rigid = plates[5]
+        has_rigid = plates[4].shape[0] > 0
+        after = has_rigid or plates[0].shape[0] > 0
         nchunk = bounds.shape[0] - 1
-        has_plate = plate_idx.shape[0] > 0
         for worker in prange(nchunk):
-            end = 0
+            end = 0  # tasks done by the end of the phase
+            gen = 0  # phases A and B so far (the chunks' claim slots)
+            gen_after = 0  # phases C so far (its slot)
             for j in range(s0, last + 1):
-                # phase A: the pairs of step j, and the force plate's tiles of step j - 1
-                ntask = nchunk
-                if has_plate and j > s0:
-                    ntask += 1
-                first = end
-                end += ntask
+                # phase A: the pairs of step j
+                gen += 1
+                end += nchunk
                 while True:
-                    ticket = claim(counter, TICKET, end)
-                    if ticket < 0:
+                    c = claim(counter, 0, nchunk, worker, gen)
+                    if c < 0:
                         break
-                    c = ticket - first
-                    if c < nchunk:
-                        chunk(c, x, v, w, acc, radius, invm, start, nbr, hist, touch, rows,
-                              fbuf, tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, bad)
-                    else:
-                        _tile_task(f, plate_idx, plate_tile, tile_now, tile_acc)
-                    atomic_add(counter, DONE, 1)
-                wait_until(counter, DONE, end)
+                    chunk(c, x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, fbuf,
+                          tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, bad)
+                    atomic_add(counter, 0, 1)
+                wait_until(counter, 0, end)
                 if _first_bad(bad)[0] != 0:
                     break
                 # phase B: sums, kicks, and (but after the block's last step) the next drift
                 fused = j < last
-                first = end
+                gen += 1
                 end += nchunk
                 while True:
-                    ticket = claim(counter, TICKET, end)
-                    if ticket < 0:
+                    c = claim(counter, 0, nchunk, worker, gen)
+                    if c < 0:
                         break
-                    _reduce_chunk(ticket - first, x, v, w, f, tq, acc, fbuf, tbuf, invm, invi,
-                                  radius, fixed, gravity, dt, bounds, walls, law, dt,
-                                  frictional, True, bad, fused, box, periodic, x_build,
-                                  half_skin2, maxdisp, fext)
-                    atomic_add(counter, DONE, 1)
-                wait_until(counter, DONE, end)
+                    _reduce_chunk(c, x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed,
+                                  gravity, dt, bounds, walls, law, dt, frictional, True, bad,
+                                  fused, box, periodic, x_build, half_skin2, maxdisp, fext)
+                    atomic_add(counter, 0, 1)
+                wait_until(counter, 0, end)
+                # phase C, one task: the plates
+                if after:
+                    gen_after += 1
+                    end += 1
+                    if claim(counter, nchunk, 1, 0, gen_after) >= 0:
+                        _after_kick(fused, x, v, f, dt, box, periodic, plates)
+                        atomic_add(counter, 0, 1)
+                    wait_until(counter, 0, end)
                 if _first_bad(bad)[0] != 0:
                     break
-                if fused and _worst(maxdisp) > half_skin2:
+                if fused and _worst(maxdisp, rigid, has_rigid) > half_skin2:
                     break  # the list must be rebuilt
 
     return step_block_
@@ -723,69 +740,72 @@ _STEP_BLOCK_SMOOTH = _step_block_for(False)
 @njit(**SERIAL)
 def step_block(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity, dt, box,
                periodic, x_build, half_skin2, start, nbr, hist, touch, rows, fbuf, tbuf,
-               bounds, walls, law, tiles, maxdisp, bad, fext, frictional):
+               bounds, walls, law, plates, maxdisp, bad, fext, frictional):
     """Steps ``s0`` to at most ``last`` of :func:`advance` in one parallel region.
 
     Each step is two phases, the pair loop (:func:`pair_forces`, one task
-    per chunk, plus the force plate's tiles of the step before) and the
-    particle pass (:func:`reduce_kick`, fused with the next step's kick and
-    drift except at ``last``).  The ``nchunk`` workers of the region take
-    the tasks of a phase through an atomic ticket counter
-    (:mod:`basalseis.dem.atomics`) and wait until every task of the phase
-    is done before the next.  A worker takes only tickets of the phase it
-    is in, so one worker alone finishes the block if the other never starts
-    (the threading layer does not promise that they run at once): the block
-    cannot deadlock.  A task always writes the buffers of its chunk, never
-    of its worker, so the results are the bits of :func:`advance`'s
-    two-region loop (same chunks, same arithmetic, same order of sums).
+    per chunk) and the particle pass (:func:`reduce_kick`, fused with the
+    next step's kick and drift except at ``last``), and with a force plate
+    or a rigid top plate a third of one task, :func:`_after_kick`.  The
+    ``nchunk`` workers of the region take the tasks of a phase by atomic
+    compare-and-swap on one slot per task (:func:`basalseis.dem.atomics.claim`;
+    worker ``k`` tries chunk ``k`` first, so a chunk's particles stay in one
+    core's cache) and wait until every task of the phase is done before the
+    next.  A worker takes only tasks of the phase it is in, so one worker
+    alone finishes the block if the other never starts (the threading layer
+    does not promise that they run at once): the block cannot deadlock.  A task always writes the
+    buffers of its chunk, never of its worker, so the results are the bits
+    of :func:`advance`'s two-region loop (same chunks, same arithmetic,
+    same order of sums).
 
-    The block ends after the particle pass of step ``last``, or earlier
-    after a phase that flagged a blow-up, or after a fused particle pass
-    after which some particle has moved more than half the skin (the list
-    must be rebuilt).  ``walls = (wall_axis, wall_pos, wall_sign, wall_hist,
-    wall_fbuf)``, ``law = (kn, c_e, kt, etat_ratio, mu)``, ``tiles =
-    (plate_idx, plate_tile, tile_now, tile_acc)``; only dry scenes without
-    a rigid top plate run here (``fext`` is empty).
+    The block ends after step ``last``, or earlier after a phase that
+    flagged a blow-up, or after a fused step after which some particle (or
+    the top plate) has moved more than half the skin since the list build.
+    Every step that ends in the block has had its :func:`_after_kick`; the
+    caller samples.  ``walls = (wall_axis, wall_pos, wall_sign, wall_hist,
+    wall_fbuf)``, ``law = (kn, c_e, kt, etat_ratio, mu)``, ``plates =
+    (plate_idx, plate_tile, tile_now, tile_acc, rigid_idx, rigid)``; only dry
+    scenes run here (``fext`` is empty).
 
     Returns
     -------
     j : int
         The last step that ran (at least partly).
     complete : bool
-        Whether its particle pass ran (False: the pair loop flagged a
-        blow-up and the block stopped there).
+        Whether it ran to its end (False: the pair loop flagged a blow-up
+        and the block stopped there).
 
     Why: a parallel region costs 6-9 us on Numba's TBB layer
     (``benchmarks/fork_join.py``), two per step, against 0.3 us per phase
     here; README, "Performance".
     """
-    counter = np.zeros(16, np.int64)
+    nchunk = bounds.shape[0] - 1
+    # slots[0]: tasks done; slots[LINE (k + 1)]: the last phase whose task k was taken
+    counter = np.zeros(LINE * (nchunk + 2), np.int64)
     if frictional:
         _STEP_BLOCK_FRICTIONAL(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity,
                                dt, box, periodic, x_build, half_skin2, start, nbr, hist, touch,
-                               rows, fbuf, tbuf, bounds, walls, law, tiles, maxdisp, bad, fext,
+                               rows, fbuf, tbuf, bounds, walls, law, plates, maxdisp, bad, fext,
                                counter)
     else:
         _STEP_BLOCK_SMOOTH(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity,
                            dt, box, periodic, x_build, half_skin2, start, nbr, hist, touch,
-                           rows, fbuf, tbuf, bounds, walls, law, tiles, maxdisp, bad, fext,
+                           rows, fbuf, tbuf, bounds, walls, law, plates, maxdisp, bad, fext,
                            counter)
     # which phase the block stopped after, from the number of tasks done
-    nchunk = bounds.shape[0] - 1
-    has_plate = tiles[0].shape[0] > 0
-    done = counter[DONE]
+    after = plates[0].shape[0] > 0 or plates[4].shape[0] > 0
+    done = counter[0]
     end = 0
     for j in range(s0, last + 1):
         end += nchunk
-        if has_plate and j > s0:
-            end += 1
         if done == end:
             return j, False
         end += nchunk
+        if after:
+            end += 1
         if done == end:
             return j, True
     return last, True
-
 
 
 @njit(**SERIAL)
@@ -823,7 +843,7 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
     by one fluid step (sub-cycling).
 
     With ``one_region`` the runs of steps between two list builds (and
-    sample instants) of a dry scene without a rigid top plate go through
+    sample instants) of a dry scene go through
     :func:`step_block`, one parallel region per run instead of two per step;
     the results are the same bits.
 
@@ -848,8 +868,8 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
     fused = False
     walls = (wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf)
     law = (kn, c_e, kt, etat_ratio, mu)
-    tiles = (plate_idx, plate_tile, tile_now, tile_acc)
-    blocks = one_region and not wet and not has_rigid
+    after = (plate_idx, plate_tile, tile_now, tile_acc, rigid_idx, rigid)
+    blocks = one_region and not wet
     s = 0
     while s < nsteps:
         if not fused:
@@ -881,13 +901,14 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
             s, complete = step_block(s, last, x, v, w, f, tq, acc, invm, invi, radius, fixed,
                                      gravity, dt, box, periodic, x_build, half_skin2, start,
                                      nbr, hist, touch, rows, fbuf, tbuf, bounds, walls, law,
-                                     tiles, maxdisp, bad, fext, frictional)
+                                     after, maxdisp, bad, fext, frictional)
             if not complete:
                 code, particle = _first_bad(bad)
                 _report(status, code, step0 + s, particle)
                 return start, nbr, hist, touch, rows, s
             sample = n_per_sample > 0 and (s + 1) % n_per_sample == 0
             fused = s + 1 < nsteps and not sample
+            posted = True  # the plates are done (_after_kick)
         else:
             pair_forces(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows,
                         fbuf, tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, frictional,
@@ -910,10 +931,11 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
                         bounds, wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
                         kn, c_e, kt, etat_ratio, mu, dt, frictional, True, bad,
                         fused, box, periodic, x_build, half_skin2, maxdisp, fext)
-        if has_rigid:
+            posted = False
+        if has_rigid and not posted:
             rigid_contact_force(f, rigid_idx, rigid)
             rigid_half_kick(rigid, dt)
-        if has_plate:
+        if has_plate and not posted:
             tile_now[:] = 0.0
             tile_forces(f, plate_idx, plate_tile, tile_now)
             tile_acc += tile_now
@@ -929,7 +951,7 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
             rec_top[k, 2] = rigid[10]
             rec_top[k, 3] = rigid[11]
             count[0] = k + 1
-        if fused and has_rigid:
+        if fused and has_rigid and not posted:
             rigid_half_kick(rigid, dt)
             move_rigid(x, v, rigid_idx, rigid, dt, box, periodic)
         if not fused:
