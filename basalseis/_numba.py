@@ -21,7 +21,11 @@ test would not do).
 import os
 
 # Threading layer: how a worker waits between parallel regions.  The engine
-# opens two parallel regions per time step.  Measured on this project's 2-core
+# opens one parallel region per run of steps between list builds in dry scenes
+# (``engine.step_block``, whose workers wait by their own spin and
+# ``sched_yield``) and two per time step otherwise (submerged scenes,
+# ``System.one_region = False``).  The figures below are of the loop with two
+# regions per step, before the one-region loop.  Measured on this project's 2-core
 # machine on 2026-12-17 (README, "Threading layer (TBB)" and "Performance";
 # benchmarks/dem_throughput.py --threading-layer, --busy 1), in 1e6
 # particle-steps/s on 2 threads:

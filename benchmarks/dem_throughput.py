@@ -55,6 +55,10 @@ on Linux x86_64) basalseis runs Numba's TBB layer, whose workers spin briefly
 and then sleep, and systems under 1 000 particles run on one thread.
 ``--threading-layer omp`` runs the OpenMP layer instead, and ``--busy N``
 keeps N busy-looping processes running beside basalseis (a shared machine).
+The beds are dry, so the steps between list builds run in one parallel region
+(``System.one_region``, ``basalseis.dem.engine.step_block``); ``--two-regions``
+times the loop that opens two regions per step instead (its lines then say
+"two regions per step", and ``one_region`` in the JSON).
 
 Thread wake-up on OpenMP: basalseis' OpenMP workers sleep between the two
 parallel regions of each step (``OMP_WAIT_POLICY=PASSIVE``, set by

@@ -97,6 +97,48 @@ def test_force_plate_records_same_bits_as_two_regions():
     np.testing.assert_array_equal(a[2], b[2])
 
 
+def shear_cell(seed=0):
+    """Grains sheared between a force plate and a rigid top plate under pressure."""
+    rng = np.random.default_rng(seed)
+    mat = Material(D, 2500.0, friction=0.5)
+    lx = 5 * D
+    sim = System(box=(lx, 14 * D, lx), periodic=(True, False, True), gravity=(0, -9.81, 0),
+                 material=mat, dt_factor=20)
+    plate = bumpy_plate(lx, lx, D, relief=0.5, seed=rng)
+    sim.add_particles(plate, R, fixed=True)
+    top = bumpy_plate(lx, lx, D, y=7.5 * D, relief=0.5, seed=rng)
+    sim.add_particles(top, R, fixed=True)
+    g = (np.arange(4) + 0.6) * 1.2 * D
+    ys = 2.5 * D + np.arange(4) * 1.2 * D
+    X, Y, Z = np.meshgrid(g, ys, g, indexing="ij")
+    x = np.c_[X.ravel(), Y.ravel(), Z.ravel()]
+    sim.add_particles(x, R, velocity=rng.normal(0, 0.1, x.shape))
+    sim.set_force_plate(np.arange(len(plate)), tiles=(1, 1))
+    sim.set_top_plate(len(plate) + np.arange(len(top)), velocity_x=0.5, pressure=2000.0,
+                      mass=len(top) * mat.mass, damping=0.05)
+    return sim
+
+
+def test_top_plate_same_bits_as_two_regions():
+    """The rigid top plate's force, kicks and drift run as the block's third phase."""
+    out = []
+    for one_region in (True, False):
+        sim = _two_chunks(shear_cell())
+        sim.one_region = one_region
+        sim.run(steps=1000)
+        rec = sim.record(30, 9)
+        top = sim.top_plate
+        out.append((rec, _state(sim), np.r_[top["velocity"], top["height"], top["contact_force"]],
+                    sim.rebuilds))
+    a, b = out
+    assert a[3] == b[3] > 0
+    for key in ("inst", "mean", "wall", "top"):
+        np.testing.assert_array_equal(a[0][key], b[0][key])
+    assert np.ptp(a[0]["top"][:, 0]) > 0  # the plate moved
+    np.testing.assert_array_equal(a[1], b[1])
+    np.testing.assert_array_equal(a[2], b[2])
+
+
 def _head_on(one_region):
     """Two soft spheres meeting head on fast enough to overlap 10 % of d."""
     mat = Material(D, 1050.0, kn=1e3, restitution=0.9, friction=0.0)

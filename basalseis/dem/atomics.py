@@ -2,8 +2,8 @@
 
 :func:`basalseis.dem.engine.advance` can run many time steps inside one
 parallel region (:func:`basalseis.dem.engine.step_block`), with the workers
-handing out the chunks of each phase through an atomic ticket counter
-instead of opening a new parallel region per phase.  Numba has no atomics
+taking the chunks of each phase by compare-and-swap on one slot per chunk
+(:func:`claim`) instead of opening a new parallel region per phase.  Numba has no atomics
 of its own, so these are LLVM instructions emitted through
 ``numba.extending.intrinsic`` (LLVM Language Reference, "atomicrmw",
 "cmpxchg", "load atomic"):

@@ -776,8 +776,9 @@ def step_block(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity
         and the block stopped there).
 
     Why: a parallel region costs 6-9 us on Numba's TBB layer
-    (``benchmarks/fork_join.py``), two per step, against 0.3 us per phase
-    here; README, "Performance".
+    (``benchmarks/fork_join.py``), and the two-region loop opens two per
+    step; the 1k bed of ``benchmarks/dem_throughput.py`` runs 16-28 % faster
+    on two threads here (README, "Performance").
     """
     nchunk = bounds.shape[0] - 1
     # slots[0]: tasks done; slots[LINE (k + 1)]: the last phase whose task k was taken
