@@ -60,9 +60,10 @@ The beds are dry, so the steps between list builds run in one parallel region
 times the loop that opens two regions per step instead (its lines then say
 "two regions per step", and ``one_region`` in the JSON).
 
-Thread wake-up on OpenMP: basalseis' OpenMP workers sleep between the two
-parallel regions of each step (``OMP_WAIT_POLICY=PASSIVE``, set by
-``basalseis._numba``), and systems under 5 000 particles run on one thread.
+Thread wake-up on OpenMP: basalseis' OpenMP workers sleep between parallel
+regions (``OMP_WAIT_POLICY=PASSIVE``, set by ``basalseis._numba``; with
+``--two-regions`` there are two per step, otherwise one per run of steps
+between list builds), and systems under 5 000 particles run on one thread.
 ``--spin 10000`` runs the workers with the opt-in bounded spin instead
 (``GOMP_SPINCOUNT=10000``, policy unset; systems from 500 particles then use
 both threads; it implies ``--threading-layer omp``): 26 % faster on 2 free cores
@@ -73,8 +74,8 @@ active`` spins without bound.
 CPU contention: the machine may be shared.  Numba's OpenMP threads and
 MPICH's busy-polling ranks slow down by large factors when another process
 takes a core (basalseis on 2 threads sharing one core with another process
-was measured 70x slower on a settled bed and ~500x during a pour: every step has several parallel regions and a
-descheduled thread stalls each barrier).  So before each configuration the
+was measured 70x slower on a settled bed and ~500x during a pour, with several
+parallel regions per step: a descheduled thread stalls each barrier).  So before each configuration the
 driver waits (``--wait-idle`` s at most) until as many CPUs are idle as it
 will use (``/proc/stat``); each timed run records CPU time / wall time and
 the kernel's CPU pressure (``/proc/pressure/cpu``, "some" stall fraction); a

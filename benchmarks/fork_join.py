@@ -7,7 +7,8 @@ Usage::
     python benchmarks/fork_join.py --part bed --size 10k
 
 Part ``regions``: a loop of "steps" of two parallel regions, as the engine's
-step has (pair loop, then particle pass; ``basalseis.dem.engine``).  Each
+step had before dry scenes ran many steps in one region (pair loop, then
+particle pass; ``basalseis.dem.engine``, ``System.one_region = False``).  Each
 region is a ``prange`` over two chunks of pure arithmetic (no memory
 traffic), ``--work`` microseconds per chunk on one thread.  Each threading
 layer runs in its own subprocess (``NUMBA_THREADING_LAYER``; OpenMP both
@@ -22,7 +23,9 @@ bare call (Numba may then run both chunks on the calling thread).
 
 Part ``bed``: the settled bed of ``benchmarks/dem_throughput.py`` (same
 material, dt and skin; built and cached by ``benchmarks/_beds.py``).  The
-full step (``System.run``), the pair loop alone (``engine.pair_forces``)
+full step (``System.run``; one parallel region per run of steps between
+list builds, and with ``System.one_region = False`` two regions per step),
+the pair loop alone (``engine.pair_forces``)
 and the particle pass alone (``engine.reduce_kick`` summing the chunks'
 force buffers, without the kicks, the drift and its checks),
 each in microseconds per step on 1 and 2 threads (subprocesses,
@@ -161,8 +164,16 @@ def worker_bed(size, steps):
     def run_steps(k):
         sim.run(steps=k)
 
+    def run_steps_two(k):
+        sim.one_region = False
+        try:
+            sim.run(steps=k)
+        finally:
+            sim.one_region = True
+
     results = {}
-    for name, fn in (("step", run_steps), ("pair loop", run_pairs),
+    for name, fn in (("step", run_steps), ("step, two regions", run_steps_two),
+                     ("pair loop", run_pairs),
                      ("particle pass", run_particles)):
         fn(10)
         best = float("inf")
@@ -229,7 +240,7 @@ def part_bed(size, steps):
           f"per step, best of 5 runs of {steps} steps\n")
     print("| part | 1 thread | 2 threads | 2 threads - 1 thread / 2 |")
     print("|---|---:|---:|---:|")
-    for key in ("step", "pair loop", "particle pass"):
+    for key in ("step", "step, two regions", "pair loop", "particle pass"):
         t1 = one["us_per_step"][key]
         t2 = two["us_per_step"][key]
         print(f"| {key} | {t1:.1f} | {t2:.1f} | {t2 - t1 / 2:+.1f} |")

@@ -1,8 +1,8 @@
 """The one-region step loop (engine.step_block) against the two-region loop.
 
 ``System.one_region`` runs the steps between list builds inside one parallel
-region whose workers take each phase's chunks from an atomic ticket counter
-(README, "Performance").  It must give the bits of the loop that opens two
+region whose workers take each phase's chunks by atomic compare-and-swap on
+one slot per chunk (README, "Performance").  It must give the bits of the loop that opens two
 regions per step, whatever runs in the scene (friction or none, walls, a
 force plate sampled every few steps, list rebuilds), stop a blow-up at the
 same step and particle, and finish when one thread has to do every chunk
@@ -27,7 +27,8 @@ R = D / 2
 
 def _two_chunks(sim, threads=None):
     """Split ``sim`` into two chunks (it is too small to be split by itself), run on
-    ``threads`` threads (default: two where Numba has them)."""
+    ``threads`` threads (default: two where Numba has them; with one, the tests
+    still run two chunks, one worker after the other)."""
     if threads is None:
         threads = min(2, numba.config.NUMBA_NUM_THREADS)
     n = sim.n_particles
@@ -39,6 +40,13 @@ def _two_chunks(sim, threads=None):
 def _state(sim):
     return np.concatenate([sim.positions, sim.velocities, sim.omegas, sim.forces,
                            sim.torques])
+
+
+def _check_paths(sims):
+    """The one-region run took the block for most of its steps, the other never."""
+    one, two = sims
+    assert one._block_steps > 0.9 * one.step
+    assert two._block_steps == 0
 
 
 def plate_bed(friction=0.5, seed=0):
@@ -64,7 +72,7 @@ def plate_bed(friction=0.5, seed=0):
 @pytest.mark.parametrize("friction", [0.5, 0.0])
 def test_gas_same_bits_as_two_regions(friction):
     """A dense gas at 1 m/s (the list is rebuilt every few dozen steps)."""
-    out = []
+    out, sims = [], []
     for one_region in (True, False):
         sim = _two_chunks(dense_gas(n_side=6, restitution=0.6, friction=friction,
                                     dt_factor=50, spacing=1.1, jitter=0.05))
@@ -72,22 +80,26 @@ def test_gas_same_bits_as_two_regions(friction):
         sim.run(steps=1500)
         sim.run(steps=1)  # a one-step run takes the two-region path in both modes
         sim.run(steps=700)
-        out.append((_state(sim), sim.rebuilds, sim.step))
+        out.append((_state(sim), sim.rebuilds))
+        sims.append(sim)
+    _check_paths(sims)
+    assert sims[0]._block_steps == 2200  # all but the one-step run
     assert out[0][1] == out[1][1] > 5  # the block ended at rebuilds several times
-    assert out[0][2] == out[1][2] == 2201
     np.testing.assert_array_equal(out[0][0], out[1][0])
 
 
 def test_force_plate_records_same_bits_as_two_regions():
     """Force-plate tiles summed inside the block (for all but its last step), sampled
     every 7 steps, a planar lid, friction: records and state to the bit."""
-    out = []
+    out, sims = [], []
     for one_region in (True, False):
         sim = _two_chunks(plate_bed())
         sim.one_region = one_region
         sim.run(steps=2500)  # the first grains land after about 1800 steps
         rec = sim.record(40, 7)
         out.append((rec, _state(sim), sim.wall_forces, sim.rebuilds))
+        sims.append(sim)
+    _check_paths(sims)
     a, b = out
     assert a[3] == b[3] > 0
     for key in ("inst", "mean", "wall", "top"):
@@ -121,15 +133,17 @@ def shear_cell(seed=0):
 
 def test_top_plate_same_bits_as_two_regions():
     """The rigid top plate's force, kicks and drift run as the block's third phase."""
-    out = []
+    out, sims = [], []
     for one_region in (True, False):
         sim = _two_chunks(shear_cell())
         sim.one_region = one_region
         sim.run(steps=1000)
         rec = sim.record(30, 9)
+        sims.append(sim)
         top = sim.top_plate
         out.append((rec, _state(sim), np.r_[top["velocity"], top["height"], top["contact_force"]],
                     sim.rebuilds))
+    _check_paths(sims)
     a, b = out
     assert a[3] == b[3] > 0
     for key in ("inst", "mean", "wall", "top"):
@@ -153,7 +167,7 @@ def _head_on(one_region):
     sim.one_region = one_region
     with pytest.raises(basalseis.SimulationError, match="overlap") as info:
         sim.run(steps=20000)
-    return info.value
+    return info.value, sim
 
 
 def _flies_out(one_region):
@@ -167,18 +181,33 @@ def _flies_out(one_region):
     sim.one_region = one_region
     with pytest.raises(basalseis.SimulationError, match="left") as info:
         sim.run(steps=100000)
-    return info.value
+    return info.value, sim
 
 
-@pytest.mark.parametrize("scene", [_head_on, _flies_out])
+def _into_the_plate(one_region):
+    """A grain of the force-plate bed shot down at 60 m/s: an overlap beyond 5 % of d."""
+    sim = _two_chunks(plate_bed(friction=0.0))
+    sim.one_region = one_region
+    sim.run(steps=100)
+    v = sim.velocities
+    v[-1] = (0.0, -60.0, 0.0)
+    sim.velocities = v
+    with pytest.raises(basalseis.SimulationError, match="overlap") as info:
+        sim.run(steps=20000)
+    return info.value, sim
+
+
+@pytest.mark.parametrize("scene", [_head_on, _flies_out, _into_the_plate])
 def test_blow_up_stops_at_the_same_step_and_particle(scene):
-    """An overlap flagged by the pair loop (the block stops after its pair phase)
-    and a grain leaving the box in a fused drift (after a particle pass)."""
-    a = scene(True)
-    b = scene(False)
+    """An overlap flagged by the pair loop (the block stops after its pair phase),
+    without and with a force plate (whose phase then has not run), and a grain
+    leaving the box in a fused drift (after a particle pass)."""
+    (a, sim_a), (b, sim_b) = scene(True), scene(False)
     assert (a.step, a.particle) == (b.step, b.particle)
-    assert a.step > 10  # inside a block, not at its first step
     assert str(a) == str(b)
+    # every step up to the failing one ran in blocks, and that one was not the first
+    assert sim_a._block_steps >= a.step > 10
+    assert sim_b._block_steps == 0
 
 
 _ONE_THREAD = """

@@ -18,7 +18,9 @@ of its own, so these are LLVM instructions emitted through
 * :func:`cpu_relax` -- x86's ``pause`` in a spin loop (nothing elsewhere);
 * :func:`os_yield` -- POSIX ``sched_yield()``, resolved by name when the
   kernel is linked, so cached kernels stay valid across processes (a ctypes
-  pointer would be baked in as an address).
+  pointer would be baked in as an address);
+* :func:`os_time` -- C ``time(NULL)``, the wall clock in seconds, for the
+  waits' time limit.
 
 All counters are int64 array elements.  :data:`AVAILABLE` is False where
 ``sched_yield`` is not a C library symbol (Windows); the engine then keeps
@@ -41,6 +43,13 @@ _X86 = platform.machine().lower() in ("x86_64", "amd64", "i386", "i686", "x86")
 #: worker starts yielding its core at every check (a few microseconds: the
 #: phases of a balanced step end within about that of each other).
 SPINS_BEFORE_YIELD = 200
+#: A wait gives up after this long [s]: a worker that never finishes its task
+#: (one that raised, out of memory) must not hang the others for ever.  No
+#: task of a sane system takes this long (a chunk of a million-particle pair
+#: loop takes tens of milliseconds).
+WAIT_LIMIT_S = 600
+#: Yields between two looks at the clock in a wait.
+_YIELDS_PER_CLOCK = 1024
 
 
 def _pointer(context, builder, arrayty, array, index):
@@ -114,22 +123,51 @@ def os_yield(typingctx):
     return sig, codegen
 
 
+@intrinsic
+def os_time(typingctx):
+    """``time(NULL)``: seconds since the epoch (C library)."""
+    sig = types.int64()
+
+    def codegen(context, builder, signature, args):
+        fn = cgutils.get_or_insert_function(
+            builder.module, ir.FunctionType(ir.IntType(64), [ir.IntType(8).as_pointer()]),
+            "time")
+        return builder.call(fn, [ir.Constant(ir.IntType(8).as_pointer(), None)])
+
+    return sig, codegen
+
+
 @njit(**SERIAL)
-def wait_until(counter, index, target):
-    """Return once ``counter[index] >= target`` (acquire): spin, then yield the core.
+def wait_until(counter, index, target, abort):
+    """Wait until ``counter[index] >= target`` (acquire): spin, then yield the core.
 
     The spin covers the usual wait, a partner a few microseconds behind; a
     partner that lost its core (another process holds it) is waited for
     with ``sched_yield`` at each check, so a runnable thread on this core
-    gets it.
+    gets it.  Returns True when the target is reached, False when
+    ``counter[abort]`` is set (another worker gave up) or after
+    :data:`WAIT_LIMIT_S` of waiting, when this worker sets it.
     """
     spins = 0
+    yields = 0
+    since = 0
     while atomic_load(counter, index) < target:
         if spins < SPINS_BEFORE_YIELD:
             cpu_relax()
             spins += 1
-        else:
-            os_yield()
+            continue
+        os_yield()
+        yields += 1
+        if yields % _YIELDS_PER_CLOCK == 0:
+            if atomic_load(counter, abort) != 0:
+                return False
+            now = os_time()
+            if since == 0:
+                since = now
+            elif now - since > WAIT_LIMIT_S:
+                atomic_add(counter, abort, 1)
+                return False
+    return True
 
 
 #: Spacing of the counters in a claim array, in int64 (one 64-byte cache line each).

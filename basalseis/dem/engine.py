@@ -26,11 +26,15 @@ the buffers are summed in chunk order, so a given thread count gives the
 same bits every run; different thread counts differ only in the order of
 the sums (round-off).  Each step needs two barriers (the kicks need every
 pair's force, the next pair loop every particle's new position).  The
-steps between two list builds of a dry scene run
-inside one parallel region (:func:`step_block`), whose workers take the
-chunks of each phase from an atomic ticket counter and wait for the phase
-to end; the other steps open two ``prange`` regions each
-(:func:`pair_forces`, :func:`reduce_kick`).  Both give the same bits.
+steps between two list builds of a dry scene run inside one parallel
+region (:func:`step_block`), whose workers take the chunks of each phase
+by compare-and-swap on one slot per chunk and wait for the phase to end;
+the other steps open a ``prange`` region for each of :func:`pair_forces`
+and :func:`reduce_kick` (and :func:`kick_drift` where the step is not
+fused with the last).  Both give the same bits on this project's machine
+(``tests/test_step_block.py``): the chunk kernels are inlined into both
+loops, and with ``fastmath`` a compiler could in principle contract the
+same sums differently in the two places.
 
 Blow-up checks raise a status (see :data:`STATUS`), which the Python caller
 turns into :class:`basalseis.SimulationError` naming step and particle.
@@ -679,13 +683,16 @@ def _step_block_for(frictional):
     @njit(**PARALLEL)
     def step_block_(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity, dt,
                     box, periodic, x_build, half_skin2, start, nbr, hist, touch, rows, fbuf,
-                    tbuf, bounds, walls, law, plates, maxdisp, bad, fext, counter):
+                    tbuf, bounds, walls, law, plates, maxdisp, bad, fext, flags, counter):
         """See :func:`step_block`."""
         kn, c_e, kt, etat_ratio, mu = law
+        # the particle pass's flags as run-time values, as reduce_kick has them
+        smooth_or_not, kick = flags
         rigid = plates[5]
         has_rigid = plates[4].shape[0] > 0
         after = has_rigid or plates[0].shape[0] > 0
         nchunk = bounds.shape[0] - 1
+        abort = LINE * (nchunk + 2)  # set when a wait gave up
         for worker in prange(nchunk):
             end = 0  # tasks done by the end of the phase
             gen = 0  # phases A and B so far (the chunks' claim slots)
@@ -701,7 +708,8 @@ def _step_block_for(frictional):
                     chunk(c, x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, fbuf,
                           tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, bad)
                     atomic_add(counter, 0, 1)
-                wait_until(counter, 0, end)
+                if not wait_until(counter, 0, end, abort):
+                    break
                 if _first_bad(bad)[0] != 0:
                     break
                 # phase B: sums, kicks, and (but after the block's last step) the next drift
@@ -713,10 +721,11 @@ def _step_block_for(frictional):
                     if c < 0:
                         break
                     _reduce_chunk(c, x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed,
-                                  gravity, dt, bounds, walls, law, dt, frictional, True, bad,
+                                  gravity, dt, bounds, walls, law, dt, smooth_or_not, kick, bad,
                                   fused, box, periodic, x_build, half_skin2, maxdisp, fext)
                     atomic_add(counter, 0, 1)
-                wait_until(counter, 0, end)
+                if not wait_until(counter, 0, end, abort):
+                    break
                 # phase C, one task: the plates
                 if after:
                     gen_after += 1
@@ -724,7 +733,8 @@ def _step_block_for(frictional):
                     if claim(counter, nchunk, 1, 0, gen_after) >= 0:
                         _after_kick(fused, x, v, f, dt, box, periodic, plates)
                         atomic_add(counter, 0, 1)
-                    wait_until(counter, 0, end)
+                    if not wait_until(counter, 0, end, abort):
+                        break
                 if _first_bad(bad)[0] != 0:
                     break
                 if fused and _worst(maxdisp, rigid, has_rigid) > half_skin2:
@@ -781,18 +791,24 @@ def step_block(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity
     on two threads here (README, "Performance").
     """
     nchunk = bounds.shape[0] - 1
-    # slots[0]: tasks done; slots[LINE (k + 1)]: the last phase whose task k was taken
-    counter = np.zeros(LINE * (nchunk + 2), np.int64)
+    # counter[0]: tasks done; counter[LINE (k + 1)]: the last phase whose task k was
+    # taken (k = nchunk: the plates' task); counter[LINE (nchunk + 2)]: a wait gave up
+    counter = np.zeros(LINE * (nchunk + 3), np.int64)
+    flags = (frictional, True)
     if frictional:
         _STEP_BLOCK_FRICTIONAL(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity,
                                dt, box, periodic, x_build, half_skin2, start, nbr, hist, touch,
                                rows, fbuf, tbuf, bounds, walls, law, plates, maxdisp, bad, fext,
-                               counter)
+                               flags, counter)
     else:
         _STEP_BLOCK_SMOOTH(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity,
                            dt, box, periodic, x_build, half_skin2, start, nbr, hist, touch,
                            rows, fbuf, tbuf, bounds, walls, law, plates, maxdisp, bad, fext,
-                           counter)
+                           flags, counter)
+    if counter[LINE * (nchunk + 2)] != 0:
+        raise RuntimeError("step_block: a worker of the parallel region did not finish its "
+                           "task within basalseis.dem.atomics.WAIT_LIMIT_S (it raised, or "
+                           "the machine is out of memory); the run stopped")
     # which phase the block stopped after, from the number of tasks done
     after = plates[0].shape[0] > 0 or plates[4].shape[0] > 0
     done = counter[0]
@@ -806,7 +822,7 @@ def step_block(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity
             end += 1
         if done == end:
             return j, True
-    return last, True
+    raise RuntimeError("step_block: the count of tasks done matches no phase (a bug)")
 
 
 @njit(**SERIAL)
@@ -818,9 +834,10 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
     """Advance the system by ``nsteps`` velocity-Verlet steps.
 
     Arrays are updated in place; the (possibly rebuilt) neighbour list is
-    returned.  ``status`` (int64, 4) receives ``[code, step, particle,
-    rebuilds]``: code 0 when all steps ran, else a :data:`STATUS` code with
-    the absolute step index and the particle.  After such a stop ``f`` and
+    returned.  ``status`` (int64, 5) receives ``[code, step, particle,
+    rebuilds, steps run by step_block]`` (the last two added to): code 0
+    when all steps ran, else a :data:`STATUS` code with the absolute step
+    index and the particle.  After such a stop ``f`` and
     ``tq`` of free particles may hold an earlier step's values (fused steps
     keep them in registers, see :func:`reduce_kick`); the state of a stopped
     run is for the error report, not for continuing.
@@ -899,10 +916,12 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
         if n_per_sample > 0:
             last = min(last, (s // n_per_sample + 1) * n_per_sample - 1)
         if blocks and last > s:
+            s0 = s
             s, complete = step_block(s, last, x, v, w, f, tq, acc, invm, invi, radius, fixed,
                                      gravity, dt, box, periodic, x_build, half_skin2, start,
                                      nbr, hist, touch, rows, fbuf, tbuf, bounds, walls, law,
                                      after, maxdisp, bad, fext, frictional)
+            status[4] += s - s0 + 1
             if not complete:
                 code, particle = _first_bad(bad)
                 _report(status, code, step0 + s, particle)

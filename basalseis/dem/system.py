@@ -148,6 +148,7 @@ class System:
         #: (:func:`basalseis.dem.engine.step_block`; same bits as False, which
         #: opens two regions per step).  False where ``sched_yield`` is missing.
         self.one_region = atomics.AVAILABLE
+        self._block_steps = 0  # steps run by step_block (tests check that it ran)
         self.time = 0.0
         self.step = 0
         self.rebuilds = 0
@@ -1068,7 +1069,7 @@ class System:
         plates = (self._plate_idx, self._plate_tile, self._on_plate, self._tile_now,
                   self._tile_acc, self._rigid_idx, self._rigid)
         mat = self.material
-        status = np.zeros(4, np.int64)
+        status = np.zeros(5, np.int64)
         dt = self.dt
         threads = numba.get_num_threads()
         numba.set_num_threads(self._threads())
@@ -1079,6 +1080,7 @@ class System:
         self.step += int(done)
         self.time += int(done) * dt
         self.rebuilds += int(status[3])
+        self._block_steps += int(status[4])
         self._wall_force = self._wall_fbuf.sum(axis=0)
         self._raise_for(status, int(status[1]))
 
