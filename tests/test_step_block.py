@@ -238,3 +238,34 @@ def test_one_thread_finishes_every_chunk():
                           timeout=300, cwd=os.path.dirname(__file__))
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "ok"
+
+
+def test_clock_and_yield_intrinsics(monkeypatch):
+    """os_time reads the C clock; where sched_yield is missing (Windows) the two
+    intrinsics compile to constants, so no kernel needs a symbol the loader lacks."""
+    import time
+
+    from basalseis.dem import atomics
+
+    def probe():
+        return atomics.os_time(), atomics.os_yield()
+
+    now, yielded = numba.njit(probe)()
+    assert abs(now - time.time()) < 5 and yielded == 0
+    monkeypatch.setattr(atomics, "AVAILABLE", False)
+    assert numba.njit(probe)() == (0, 0)
+
+
+def test_claim_takes_each_task_once_per_phase():
+    """Slots of phase ``gen`` are taken once each, own slot first; a late worker
+    (``gen`` behind) takes nothing."""
+    from basalseis.dem import atomics
+
+    claim = atomics.claim
+    slots = np.zeros(atomics.LINE * 4, np.int64)
+    assert claim(slots, 0, 3, 1, 1) == 1  # worker 1 tries its own chunk first
+    assert claim(slots, 0, 3, 1, 1) == 2
+    assert claim(slots, 0, 3, 1, 1) == 0  # then the others, wrapping round
+    assert claim(slots, 0, 3, 0, 1) == -1  # phase 1 is all taken
+    assert claim(slots, 0, 3, 0, 2) == 0  # phase 2 opens
+    assert claim(slots, 0, 3, 2, 1) == -1  # a late worker of phase 1 takes nothing

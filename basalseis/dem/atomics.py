@@ -24,7 +24,10 @@ of its own, so these are LLVM instructions emitted through
 
 All counters are int64 array elements.  :data:`AVAILABLE` is False where
 ``sched_yield`` is not a C library symbol (Windows); the engine then keeps
-its two parallel regions per step.
+its two parallel regions per step, and there :func:`os_yield` and
+:func:`os_time` compile to constants, so that no kernel refers to a symbol
+the loader cannot find (``advance`` still compiles the block it does not
+run).
 """
 import platform
 import sys
@@ -116,6 +119,8 @@ def os_yield(typingctx):
     sig = types.int32()
 
     def codegen(context, builder, signature, args):
+        if not AVAILABLE:
+            return ir.Constant(ir.IntType(32), 0)
         fn = cgutils.get_or_insert_function(
             builder.module, ir.FunctionType(ir.IntType(32), []), "sched_yield")
         return builder.call(fn, [])
@@ -129,6 +134,8 @@ def os_time(typingctx):
     sig = types.int64()
 
     def codegen(context, builder, signature, args):
+        if not AVAILABLE:
+            return ir.Constant(ir.IntType(64), 0)  # no time limit
         fn = cgutils.get_or_insert_function(
             builder.module, ir.FunctionType(ir.IntType(64), [ir.IntType(8).as_pointer()]),
             "time")
