@@ -3,6 +3,8 @@ import argparse
 import sys
 import time
 
+__all__ = ["main"]
+
 
 #: The demo's scene: a small dry shear cell of the seed's 5 mm grains (seed Table 1) under
 #: 2000 Pa, 8 d x 8 d x 10 d (the seed's: 40 d x 40 d x 20 d), dt = t_col / 10 (MFiX's
@@ -50,16 +52,18 @@ def _demo(args):
 
     import numpy as np
 
-    from . import plot, regime_table, spectra
-    from .inverse import from_trace, infer_regime
-    from .rheology import rheology
-    from .scenefile import write_scene
-    from .scenes import shear_cell
+    from . import plot
+    from .analysis import spectra
+    from .regimes import table as regime_table
+    from .regimes.inverse import from_trace, infer_regime
+    from .analysis.rheology import rheology
+    from .scenes.scenefile import write_scene
+    from .scenes.geometry import shear_cell
     from .seismic import inventory, synthesize
     from .seismic.green import RayleighGreen
     from .seismic.response import instrument_response
-    from .simulation import simulate
-    from .upscale import UncorrelatedForcingWarning, field_force
+    from .scenes.simulation import simulate
+    from .analysis.upscale import UncorrelatedForcingWarning, field_force
 
     if args.table is not None and not os.path.isfile(args.table):
         args.parser.exit(2, f"basalseis demo: error: --table {args.table}: no such file\n")
@@ -192,8 +196,8 @@ def _run(args):
     import warnings
     from pathlib import Path
 
-    from .scenefile import check_run, read_run
-    from .simulation import simulate
+    from .scenes.scenefile import check_run, read_run
+    from .scenes.simulation import simulate
 
     try:
         scene, run = read_run(args.scene)
@@ -307,7 +311,7 @@ def _synth(args):
         ds = xr.load_dataset(args.run)
         force = ds
         if args.footprint is not None:
-            from .upscale import field_force
+            from .analysis.upscale import field_force
 
             present = [c for c in ("x", "y", "z") if f"force_{c}" in ds.data_vars]
             with warnings.catch_warnings():
@@ -356,7 +360,7 @@ def _sweep(args):
     import warnings
 
     try:
-        from . import sweep as sweeps
+        from .regimes import sweep as sweeps
 
         settings = sweeps.read_sweep(args.sweep)
         scenes, store = settings.pop("scenes"), settings.pop("store")
@@ -478,7 +482,7 @@ def main(argv=None):
     demo.set_defaults(func=_demo, parser=demo)
     run = sub.add_parser(
         "run", help="run a scene file (TOML) and record its force plate to netCDF",
-        description="Run a scene file (see basalseis.scenefile and scenes/*.toml): bring it to a "
+        description="Run a scene file (see basalseis.scenes.scenefile and scenes/*.toml): bring it to a "
                     "steady state, record the force plate and write it to netCDF.  Flags "
                     "override the file's [run] table; without either, 1 s at 100 kHz.")
     run.add_argument("scene", help="scene file (TOML)")
@@ -512,7 +516,7 @@ def main(argv=None):
                        help="sensor preset (geophone-5hz, geophone-4.5hz, l22-2hz, l4c-1hz, "
                             "trillium-compact-120s) or 'none' for ground motion (default geophone-5hz)")
     synth.add_argument("--footprint", type=_positive_float, metavar="M2",
-                       help="upscale the plate to a footprint of this area [m^2] (basalseis.upscale."
+                       help="upscale the plate to a footprint of this area [m^2] (basalseis.analysis.upscale."
                             "field_force); default: the plate as recorded")
     synth.add_argument("--output", choices=("VEL", "DISP", "ACC", "COUNTS"), default="VEL",
                        help="ground velocity [m/s] (default), displacement [m], acceleration [m/s^2], "
@@ -533,7 +537,7 @@ def main(argv=None):
     synth.set_defaults(func=_synth, parser=synth)
     sweep = sub.add_parser(
         "sweep", help="run many scenes (a sweep file) as dask.distributed tasks into one store",
-        description="Run the scenes of a sweep file (TOML, see basalseis.sweep.read_sweep and "
+        description="Run the scenes of a sweep file (TOML, see basalseis.regimes.sweep.read_sweep and "
                     "scenes/sweeps/sweep_small.toml) as dask.distributed tasks, one netCDF file "
                     "each in the file's store.  Finished runs are skipped and unfinished ones "
                     "resumed, so "

@@ -1,5 +1,7 @@
 """Exceptions raised by basalseis."""
 
+__all__ = ["SimulationError", "ResumeError"]
+
 
 class SimulationError(RuntimeError):
     """A simulation became unphysical or numerically unstable and was stopped.

@@ -6,7 +6,7 @@ costs nothing until a figure is drawn. Figures are created with
 the Figure, and draws into ``ax`` instead when one is given. Axes are
 labelled ``long name [units]``.
 
-``runs`` is a list of run Datasets (see :mod:`basalseis.spectra`) or of
+``runs`` is a list of run Datasets (see :mod:`basalseis.analysis.spectra`) or of
 dicts with the same content: a force array under ``"force_y"`` (or the
 requested component, or ``"force"``), and scalars ``"sample_rate"`` (Hz),
 optionally ``"inertial_number"``, ``"diameter"`` (m) and ``"label"``.
@@ -23,7 +23,7 @@ from collections.abc import Mapping
 import numpy as np
 import xarray as xr
 
-from . import spectra
+from .analysis import spectra
 
 __all__ = ["REGIME_BOUNDARIES", "psd", "phase_space", "spectrogram"]
 
@@ -85,7 +85,7 @@ def psd(runs, *, component="force_y", method="welch", ax=None, figsize=(6.0, 4.5
     component : str
         Force variable; default ``"force_y"``.
     method : {"welch", "rms", "periodogram"}
-        PSD estimator (:func:`basalseis.spectra.psd`); ``"rms"`` draws the
+        PSD estimator (:func:`basalseis.analysis.spectra.psd`); ``"rms"`` draws the
         seed's "RMS PSDs" (about sqrt(2) above Welch for Gaussian noise).
     ax : matplotlib.axes.Axes, optional
         Axes to draw into; default a new Figure.
@@ -133,7 +133,7 @@ def phase_space(runs, *, inertial_number=None, fmin=None, fmax=None, component="
     fmin : float or array_like, optional
         Lower bound of the Lambda integral (Hz), one value or one per run;
         default the seed's size-dependent bound
-        :func:`basalseis.spectra.fmin_for_diameter` of ``attrs["diameter"]``,
+        :func:`basalseis.analysis.spectra.fmin_for_diameter` of ``attrs["diameter"]``,
         or 1 Hz where the diameter is unknown.
     fmax : float, optional
         Upper bound (Hz); default each run's Nyquist frequency.
@@ -147,7 +147,7 @@ def phase_space(runs, *, inertial_number=None, fmin=None, fmax=None, component="
         Size of a new Figure (inch).
     **psd_options
         ``method``, ``window``, ``segment_duration`` (s), ``overlap``,
-        ``detrend`` for :func:`basalseis.spectra.fluctuation`.
+        ``detrend`` for :func:`basalseis.analysis.spectra.fluctuation`.
 
     Returns
     -------
@@ -201,7 +201,7 @@ def spectrogram(record, *, ax=None, figsize=(7.0, 4.0), **spectrogram_options):
     Parameters
     ----------
     record : xarray.DataArray, xarray.Dataset, dict or array_like
-        A result of :func:`basalseis.spectra.spectrogram` (dims "frequency",
+        A result of :func:`basalseis.analysis.spectra.spectrogram` (dims "frequency",
         "time"), or a force record that is passed to it first.
     ax : matplotlib.axes.Axes, optional
         Axes to draw into; default a new Figure.
@@ -209,7 +209,7 @@ def spectrogram(record, *, ax=None, figsize=(7.0, 4.0), **spectrogram_options):
         Size of a new Figure (inch).
     **spectrogram_options
         ``sample_rate`` (Hz), ``segment_duration`` (s), ``overlap``,
-        ``window``, ``component`` for :func:`basalseis.spectra.spectrogram`.
+        ``window``, ``component`` for :func:`basalseis.analysis.spectra.spectrogram`.
 
     Returns
     -------
@@ -282,7 +282,7 @@ def trace_spectrogram(trace, *, segment_duration=None, overlap=0.5, ax=None, fig
         Time after the first sample [s] against frequency [Hz] up to the
         anti-alias pass band (0.8 Nyquist), coloured by the one-sided PSD of
         the trace (e.g. [m2 s-2 Hz-1] for velocity), normalised as
-        :func:`basalseis.spectra.psd`; the trace id as title.
+        :func:`basalseis.analysis.spectra.psd`; the trace id as title.
 
     References
     ----------
@@ -448,7 +448,7 @@ def _rheology_summary(run):
     """Scalars of one run for :func:`rheology`: a rheology Dataset, a run or a dict."""
     if isinstance(run, xr.Dataset):
         if "friction" not in run:
-            from .rheology import rheology as coarse_grain
+            from .analysis.rheology import rheology as coarse_grain
 
             run = coarse_grain(run)
         return {k: float(run[k]) for k in run.data_vars if run[k].ndim == 0} | \
@@ -469,7 +469,7 @@ def rheology(runs, *, labels=None, regime_boundaries=REGIME_BOUNDARIES, figsize=
     Parameters
     ----------
     runs : sequence of xarray.Dataset or dict
-        Results of :func:`basalseis.rheology`, run records made with
+        Results of :func:`basalseis.analysis.rheology`, run records made with
         ``simulate(..., rheology=True)`` (coarse-grained here), or dicts of
         the same scalars (``inertial_number``, ``friction``, ... and
         optionally ``*_stderr`` and ``label``).
@@ -537,8 +537,8 @@ def phase_space_table(table=None, estimate=None, *, band=None, timescale=None,
     """The regime table's phase space: (a) Lambda(I) and (b) f_mean tau_p(I), with an estimate.
 
     Each row of the table is a point (colour: grain diameter; marker: scene),
-    the lines and bands are the trends and scatters :func:`basalseis.inverse.infer_regime`
-    inverts (:func:`basalseis.regime_table.trend`), one per flow configuration
+    the lines and bands are the trends and scatters :func:`basalseis.regimes.inverse.infer_regime`
+    inverts (:func:`basalseis.regimes.table.trend`), one per flow configuration
     (shear cells and chutes do not share one trend), the dashed lines the
     regime boundaries with the regimes named above. An estimate is drawn as
     a star at its best I and the observed metric, with its interval as a
@@ -549,14 +549,14 @@ def phase_space_table(table=None, estimate=None, *, band=None, timescale=None,
     ----------
     table : xarray.Dataset, str or path, optional
         The regime table; default the shipped one.
-    estimate : basalseis.inverse.RegimeEstimate, optional
+    estimate : basalseis.regimes.inverse.RegimeEstimate, optional
         An estimate to draw; its band and tau_p choose the table's metrics.
     band : (float, float), optional
         Band (Hz) of the metrics when no estimate is given; default the
         seed's definitions.
     timescale : float, optional
         tau_p (s) the band refers to (see
-        :func:`basalseis.regime_table.band_metrics`); default the band in Hz.
+        :func:`basalseis.regimes.table.band_metrics`); default the band in Hz.
     regime_boundaries : sequence of float
         Inertial numbers drawn as dashed vertical lines.
     figsize : tuple of float
@@ -574,7 +574,7 @@ def phase_space_table(table=None, estimate=None, *, band=None, timescale=None,
     from matplotlib.figure import Figure
     from matplotlib.transforms import blended_transform_factory
 
-    from . import regime_table
+    from .regimes import table as regime_table
 
     tab = regime_table.load_table(table)
     if estimate is not None:

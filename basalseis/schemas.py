@@ -1,7 +1,7 @@
 """JSON Schemas of the files basalseis reads and writes (``data_schemas/``).
 
 ``data_schemas/scene.schema.json`` describes a scene file (see
-:mod:`basalseis.scenefile`); ``data_schemas/run_dataset.schema.json`` the
+:mod:`basalseis.scenes.scenefile`); ``data_schemas/run_dataset.schema.json`` the
 metadata of a :func:`basalseis.simulate` record, ``ds.to_dict(data=False)``.
 :func:`check` validates a plain-data document against one of them and turns
 the schema violations into one ``ValueError`` whose lines name the offending
@@ -16,6 +16,8 @@ from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
+
+__all__ = ["SCHEMA_DIR", "load", "jsonable", "errors", "check", "validate_dataset", "read_toml"]
 
 def _schema_dir():
     """The repository's ``data_schemas/`` (source tree, editable install), or

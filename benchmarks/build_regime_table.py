@@ -4,7 +4,7 @@ Runs the sweep of a sweep file (default ``scenes/sweeps/regime_table.toml``: the
 reduced shear cell, 8 d x 8 d x 10 d of 5 mm grains under 2000 Pa, 11 wall
 velocities from 4.1e-3 to 13.8 m/s -- global I = V / (height sqrt(P / rho_s)) from
 3e-4 to 1 -- two seeds, 0.5 s records at 100 kHz, coarse-grained), builds the table
-from its store (``basalseis.regime_table.build_table``) and writes it, with the
+from its store (``basalseis.regimes.table.build_table``) and writes it, with the
 phase-space figure.  Finished runs are skipped, unfinished ones resumed, so the
 command can be stopped and started again.  Run:
 
@@ -42,7 +42,7 @@ SETTLE = 0.3
 
 def cost(scene, duration, sample_rate, max_blocks):
     """(min, max) simulated seconds and wall seconds on one core for one run."""
-    from basalseis.simulation import steps_per_sample
+    from basalseis.scenes.simulation import steps_per_sample
 
     d = scene.diameter
     strain = scene.height * d / scene.wall_velocity if getattr(scene, "wall_velocity", 0) else math.sqrt(
@@ -69,8 +69,9 @@ def main():
     args = parser.parse_args()
 
     import basalseis
-    from basalseis import regime_table, scenes
-    from basalseis import sweep as sweeps
+    from basalseis import scenes
+    from basalseis.regimes import table as regime_table
+    from basalseis.regimes import sweep as sweeps
 
     warnings.simplefilter("ignore", scenes.SmallDomainWarning)
     plans = []

@@ -1,7 +1,7 @@
 """The cell-size study of issue #23: which metrics converge with plate size and bed height.
 
 Reads the finished runs of the study's sweep store (``scenes/sweeps/cell_size.toml``),
-tabulates them with :func:`basalseis.regime_table.build_table` (unsteady runs
+tabulates them with :func:`basalseis.regimes.table.build_table` (unsteady runs
 kept and flagged), merges them into the committed rows file (rows of runs that
 are no longer in the store, e.g. made on another machine, are kept), and
 writes the figure and the Markdown table of ``docs/validation/cell_size.md``::
@@ -81,7 +81,7 @@ def with_other_components(table, runs):
     rise as f^2 or faster below the bed's modes; F_x carries no such constraint. The
     seed's "total force" names no component, so both are measured.
     """
-    from basalseis import spectra
+    from basalseis.analysis import spectra
 
     slope_x, slope_mag = [], []
     for rid in table["run"].values:
@@ -178,7 +178,7 @@ def holdout(rows):
     every table row): I from Lambda and f_mean with the run's plate area (Lambda compared as
     Lambda A / d^2, seed Eq. P_sc), against the run's coarse-grained I."""
     import basalseis
-    from basalseis.upscale import UncorrelatedForcingWarning
+    from basalseis.analysis.upscale import UncorrelatedForcingWarning
 
     out = []
     for r in table_rows(rows):
@@ -192,7 +192,7 @@ def holdout(rows):
         flags = [n for n in ("outside_table", "ambiguous", "undecidable") if getattr(est, n)]
         out.append({**r, "inferred": float(est.inertial_number), "ratio": float(est.inertial_number) / measured,
                     "regime_inferred": str(est.regime),
-                    "regime_measured": basalseis.regime_table.regime_of(measured), "flags": flags})
+                    "regime_measured": basalseis.regimes.table.regime_of(measured), "flags": flags})
     return out
 
 
@@ -283,7 +283,7 @@ def main(argv=None):
 
     import xarray as xr
 
-    from basalseis import regime_table, sweep
+    from basalseis.regimes import table as regime_table, sweep
 
     rows_path = Path(args.rows)
     old = xr.load_dataset(rows_path) if rows_path.exists() else None
@@ -320,7 +320,7 @@ def main(argv=None):
 
 def run_missing(sweep_file, store, done, workers):
     """Run the sweep file's runs into ``store``, except those whose ids are in ``done``."""
-    from basalseis import sweep
+    from basalseis.regimes import sweep
 
     settings = sweep.read_sweep(sweep_file)
     scenes = settings.pop("scenes")

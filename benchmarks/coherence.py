@@ -6,17 +6,17 @@ For each finished run of the given sweep stores (or run files)::
 
 prints, as the Markdown tables of ``docs/validation/upscaling.md``:
 
-1. the coherence (:func:`basalseis.upscale.tile_coherence`, F_y) at the
+1. the coherence (:func:`basalseis.analysis.upscale.tile_coherence`, F_y) at the
    nearest streamwise and spanwise separations, the fitted model
-   (:func:`basalseis.upscale.fit_coherence`: plate-wide c, bed amplitude a,
+   (:func:`basalseis.analysis.upscale.fit_coherence`: plate-wide c, bed amplitude a,
    l_x, l_z) and the effective correlation area A_c of a 4 m^2 field
    footprint (lid=False) in grain areas, in half-decade bands;
 2. Lambda A / d^2 against sub-plate area (k x k tile blocks, open, and the
    whole periodic plate): measured (Welch of the block sums, the same
    segments, so from 1 / segment to Nyquist), the seed's Eq. P_sc (Lambda A
    constant: the one-tile value), the coherence sum
-   (:func:`basalseis.upscale.footprint_psd`, lid=True, the run's own
-   coherence), and :func:`basalseis.upscale.plate_size_effect`'s
+   (:func:`basalseis.analysis.upscale.footprint_psd`, lid=True, the run's own
+   coherence), and :func:`basalseis.analysis.upscale.plate_size_effect`'s
    (periodogram from the seed's f_min = 1 Hz);
 3. the whole plate's PSD predicted from its corner sub-plate of half the side
    (its own coherence, open; lid=True, periodic) over the measured one, in
@@ -45,7 +45,7 @@ import xarray as xr
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from basalseis import rheology, upscale  # noqa: E402
+from basalseis.analysis import rheology, upscale  # noqa: E402
 
 FIGURE = ROOT / "docs/validation/upscaling.png"
 BANDS = [(10 ** (k / 2), 10 ** ((k + 1) / 2)) for k in range(2, 8)]  # 10 Hz - 10 kHz, half decades

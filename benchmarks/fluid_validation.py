@@ -3,10 +3,10 @@
 Prints, for the cases of ``tests/test_fluid.py`` and a few more:
 
 * one sphere settling from rest: its speed after ``duration`` against the
-  Schiller--Naumann terminal speed (``basalseis.fluid.terminal_velocity``);
+  Schiller--Naumann terminal speed (``basalseis.dem.fluid.terminal_velocity``);
 * a homogeneous suspension over a floor: the mean speed of the grains
   between 20 d and 40 d against Gidaspow's hindered speed at the solid
-  fraction of their slabs (``basalseis.fluid.hindered_velocity``);
+  fraction of their slabs (``basalseis.dem.fluid.hindered_velocity``);
   (near eps_f = 0.8, where Gidaspow's law switches from Wen--Yu to Ergun
   with a jump of 1.15x-3.7x in beta, the grains of denser slabs feel Ergun:
   eps_s = 0.19 settles 15 % slower than the Wen--Yu value of its mean);
@@ -28,7 +28,7 @@ import numpy as np
 
 import basalseis
 from basalseis.dem.system import System
-from basalseis.fluid import Fluid, hindered_velocity, terminal_velocity
+from basalseis.dem.fluid import Fluid, hindered_velocity, terminal_velocity
 
 RHO_P = 1050.0
 D = 0.005

@@ -7,7 +7,7 @@ Usage::
 
 A shear cell (5 mm grains, ``size`` x ``size`` x ``size`` d, V = 2 m/s,
 2000 Pa, dt = t_col/10, seed 0) is set up and sheared for ``--strains``
-blocks of one strain unit (``basalseis.runup.prepare`` with
+blocks of one strain unit (``basalseis.scenes.runup.prepare`` with
 ``min_blocks = max_blocks``).  Its particles (grains, plate, top plate) are
 then loaded into plain systems in three orders, without the top plate's
 drive (the timing is a few hundred steps, too short for that to matter):
@@ -83,7 +83,7 @@ def main(argv=None):
     path = args.state or f"/tmp/basalseis-bench/sheared_{args.size}d_{args.strains}.npz"
     if not os.path.exists(path):
         import basalseis
-        from basalseis.runup import prepare
+        from basalseis.scenes.runup import prepare
 
         cell = basalseis.scenes.shear_cell(size=(args.size, args.size), height=args.size,
                                            wall_velocity=2.0, dt_factor=10, seed=0)

@@ -2,14 +2,14 @@
 
 Prepares a dry 8 d x 8 d x 10 d shear cell of 5 mm grains (P = 2000 Pa,
 ``--velocity`` 0.138 m/s: global I = 1e-2) with a free top plate
-(``basalseis.runup.prepare``, at most 4 stationarity blocks), measures
-the plate's resonance (``basalseis.runup.plate_resonance``), then records
+(``basalseis.scenes.runup.prepare``, at most 4 stationarity blocks), measures
+the plate's resonance (``basalseis.scenes.runup.plate_resonance``), then records
 ``--record`` seconds at 100 kHz (instantaneous force) from that same state
 for each top plate:
 
 * free (the default, ``plate_absorber=0``);
 * an absorber of mu = 0.2 of the plate's mass alone;
-* absorbers of mu = 0.2 and 0.6 of the mode's mass (``basalseis.runup.modal_mass``,
+* absorbers of mu = 0.2 and 0.6 of the mode's mass (``basalseis.scenes.runup.modal_mass``,
   the plate plus a third of the bed), as ``plate_absorber=mu`` builds;
 * or, with ``--damper``, dampers ``c (v_y - v_slow)`` (``System.set_top_plate_damper``)
   of damping ratio zeta = c / (2 omega_res M_mode) = 0.3 and 0.6, whose slow
@@ -40,8 +40,8 @@ import numpy as np
 from scipy import signal
 
 from basalseis import scenes
-from basalseis.runup import modal_mass, plate_resonance, prepare
-from basalseis.simulation import simulate
+from basalseis.scenes.runup import modal_mass, plate_resonance, prepare
+from basalseis.scenes.simulation import simulate
 
 RATE = 100e3
 

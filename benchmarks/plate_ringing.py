@@ -6,7 +6,7 @@ Usage::
     python benchmarks/plate_ringing.py --velocity 0.0414 --seeds 1 --record 0.4
     python benchmarks/plate_ringing.py --relief 0.5                 # the smoother relief-0.5 plate
 
-For each seed the cell is prepared (``basalseis.runup.prepare``, one
+For each seed the cell is prepared (``basalseis.scenes.runup.prepare``, one
 shear block, dt = t_col / ``--dt-factor``), then the top plate's height and
 plate-normal velocity v_y are recorded for ``--record`` seconds at
 ``--dt-factor`` steps per sample (10: 100 kHz-ish at dt = t_col / 10).  Printed:
@@ -31,7 +31,7 @@ import numpy as np
 from scipy import signal
 
 from basalseis.scenes import shear_cell
-from basalseis.runup import prepare
+from basalseis.scenes.runup import prepare
 
 
 def ringing(vy, height, rate, diameter):

@@ -3,10 +3,10 @@
 For steady 8 d x 8 d x 10 d dry shear cells of 5 mm grains at P = 2000 Pa and
 global inertial numbers I = V d / (H sqrt(P / rho_s)) of about 1e-3, 1e-2 and
 1e-1, it records the force plate at 100 kHz, cuts the record into
-independent segments (``basalseis.spectra.record_error``) and prints, for
+independent segments (``basalseis.analysis.spectra.record_error``) and prints, for
 each record duration T, the relative rms error of one T-long record against
 the whole record, plus the duration that a 10 % random error costs
-(``basalseis.spectra.required_duration``), next to the wall time the DEM
+(``basalseis.analysis.spectra.required_duration``), next to the wall time the DEM
 needed per simulated second.  Run:
 
     python benchmarks/record_length.py [--duration 2.0] [--dt-factor 10]
@@ -31,7 +31,8 @@ import warnings
 
 import xarray as xr
 
-from basalseis import scenes, simulate, spectra
+from basalseis import scenes, simulate
+from basalseis.analysis import spectra
 
 CACHE = "/tmp/basalseis-bench"
 D = 0.005

@@ -4,7 +4,7 @@ For the small (8 d x 8 d x 10 d) and seed-size (40 d x 40 d x 20 d) dry shear
 cells of 5 mm grains at P = 2000 Pa, with the top plate moving at the
 velocity that gives a global inertial number I = V d / (H sqrt(P / rho_s))
 of 1e-2, it builds and settles the scene, adds the top plate (the same
-steps as ``basalseis.runup.prepare`` before its stationarity blocks),
+steps as ``basalseis.scenes.runup.prepare`` before its stationarity blocks),
 shears for ``--warmup`` simulated seconds untimed, then times the force-plate
 recording of ``--record`` simulated seconds at 100 kHz with the default
 dt_factor 50 (``System.record``, what ``simulate`` runs per chunk).  It prints
@@ -25,8 +25,8 @@ import time
 import warnings
 
 from basalseis import scenes
-from basalseis.runup import _settle
-from basalseis.simulation import steps_per_sample
+from basalseis.scenes.runup import _settle
+from basalseis.scenes.simulation import steps_per_sample
 
 PRESSURE = 2000.0
 SIZES = {"small": ((8, 8), 10), "seed": ((40, 40), 20)}

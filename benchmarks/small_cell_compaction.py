@@ -1,7 +1,7 @@
 """How far a small monodisperse shear cell compacts after it passes the stationarity test.
 
 Prepares a dry 8 d x 8 d x 10 d cell (``--size``, ``--height``) of 5 mm grains (P = 2000 Pa, seed 3) with
-``basalseis.runup.prepare`` (at most 3 blocks), then shears it for
+``basalseis.scenes.runup.prepare`` (at most 3 blocks), then shears it for
 ``--units`` strain units (H / V each) and prints the top plate's mean height
 [d] per unit against the first: how much it sinks as the bed crystallises.
 ``--detached`` sets the top plate's ``detached_fraction`` (default 0.1), the
@@ -24,7 +24,7 @@ import warnings
 import numpy as np
 
 from basalseis.scenes import SmallDomainWarning, shear_cell
-from basalseis.runup import prepare
+from basalseis.scenes.runup import prepare
 
 
 def main():

@@ -1,4 +1,4 @@
-"""Time the spectral metrics of basalseis.spectra on a long force record.
+"""Time the spectral metrics of basalseis.analysis.spectra on a long force record.
 
 Run:  python benchmarks/spectra_speed.py [n_samples]   (default 1e7)
 
@@ -14,7 +14,7 @@ import time
 import numpy as np
 import scipy.signal
 
-from basalseis import spectra, upscale
+from basalseis.analysis import spectra, upscale
 
 
 def best_of(func, repeats=3):

@@ -12,7 +12,7 @@ of the force plate at 100 kHz, and prints
 * the stationarity flag, the mean plate force against P A + buoyant weight;
 * Lambda (band 10 Hz .. 5 kHz for 5 mm grains, scaled as 1/d), f_mean and
   f_c of the normal force
-  (:mod:`basalseis.spectra`), and the seed's numbers St, I_v, I_m.
+  (:mod:`basalseis.analysis.spectra`), and the seed's numbers St, I_v, I_m.
 
 The records are kept as netCDF under ``--store`` (default
 /tmp/basalseis-bench) and reused when present (delete them to rerun).  Run::
@@ -31,8 +31,9 @@ import warnings
 
 import xarray as xr
 
-from basalseis import scenes, simulate, spectra
-from basalseis.fluid import Fluid, buoyant_weight
+from basalseis import scenes, simulate
+from basalseis.analysis import spectra
+from basalseis.dem.fluid import Fluid, buoyant_weight
 
 PRESSURE = 2000.0
 RHO_S = 1050.0

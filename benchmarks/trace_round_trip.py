@@ -6,7 +6,7 @@ the quasi-static one, all on the default plate of relief 0.8 d; the relief-0.5
 table's holdouts are the stores without ``_rough``), it
 
 1. upscales the plate's normal force to a footprint of ``--footprint`` m^2
-   (``basalseis.upscale.field_force``, uncorrelated forcing, seed Eq. P_sc);
+   (``basalseis.analysis.upscale.field_force``, uncorrelated forcing, seed Eq. P_sc);
 2. synthesises the vertical trace of a 5 Hz geophone (``geophone-5hz``, counts)
    through Rayleigh waves (``RayleighGreen``, Tsai et al. 2012) for two
    stations: a field station (100 m, 250 Hz: band 5-100 Hz) and a near-field
@@ -14,7 +14,7 @@ table's holdouts are the stores without ``_rough``), it
    near-field stations do not help: the path's attenuation takes |T| below
    the deconvolution's water level within a few kHz at 1 m (within 1 kHz at
    10 m), and the recovered force is zero there (``from_trace`` notes it);
-3. inverts each trace with ``basalseis.inverse.from_trace`` (normal stress
+3. inverts each trace with ``basalseis.regimes.inverse.from_trace`` (normal stress
    given, so Lambda and f_mean over the band are used) against the table
    (default the shipped one), and prints the inferred I, its 68 % interval,
    the regime and the flags next to the run's coarse-grained I.
@@ -46,11 +46,11 @@ def main():
     parser.add_argument("--near", type=float, default=1.0, help="near-field distance (m)")
     args = parser.parse_args()
 
-    from basalseis import inverse, regime_table, sweep
+    from basalseis.regimes import inverse, table as regime_table, sweep
     from basalseis.seismic import inventory, synthesize
     from basalseis.seismic.green import RayleighGreen
     from basalseis.seismic.response import instrument_response
-    from basalseis.upscale import UncorrelatedForcingWarning, field_force
+    from basalseis.analysis.upscale import UncorrelatedForcingWarning, field_force
 
     table = regime_table.load_table(args.table)
     stations = [("field", 100.0, 250.0, (5.0, 100.0)), ("near", args.near, 2e3, (10.0, 800.0))]

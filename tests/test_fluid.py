@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 import basalseis
-from basalseis.dem import fluid as kernels
+from basalseis.dem import fluid_kernels as kernels
 from basalseis.dem.system import System
-from basalseis.fluid import (FloatingBedWarning, Fluid, buoyant_weight, drag_coefficient,
+from basalseis.dem.fluid import (FloatingBedWarning, Fluid, buoyant_weight, drag_coefficient,
                              hindered_velocity, momentum_exchange, terminal_velocity)
 from basalseis.scenes import inclined_chute, shear_cell
 
@@ -237,7 +237,7 @@ def test_viscous_decay_of_the_slowest_fluid_mode():
     u = sin(pi y / 2L) decays at nu (pi / 2L)^2.  40 slabs, 2 000 explicit
     steps at a tenth of the diffusion limit; the second-order space error of
     this mode is (pi / 80)^2 / 12 ~ 1e-4 of the rate, so 1e-3 covers it."""
-    from basalseis.dem.fluid import new_state
+    from basalseis.dem.fluid_kernels import new_state
 
     height, nslab = 0.2, 40
     box = np.array([0.04, height, 0.04])
@@ -285,7 +285,7 @@ def _resting_bed(fluid):
     """The 8 d x 8 d x 10 d shear-cell bed settled on its force plate, no top
     plate; softer contacts and dt = t_col/10 keep it cheap."""
     from basalseis.scenes import build
-    from basalseis.runup import _settle
+    from basalseis.scenes.runup import _settle
 
     mat = basalseis.Material(0.005, RHO_P, kn=1e5)
     cell = shear_cell(size=(8, 8), height=10, material=mat, dt_factor=10, seed=2)
@@ -477,7 +477,7 @@ def test_viscous_liquid_damps_the_force_of_small_grains():
     benchmarks/submerged_cells.py; a
     20 ms record and another stationarity history scatter the band power by
     tens of per cent, hence the margin).  About 5 minutes."""
-    from basalseis import spectra
+    from basalseis.analysis import spectra
 
     power = {}
     for name, fluid in (("dry", None), ("viscous", VISCOUS)):

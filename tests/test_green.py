@@ -195,13 +195,13 @@ def test_rayleigh_last_arrival_bounds_the_energy(kwargs):
     differently); a time 10 % earlier lets more through. Dispersion (either sign
     of xi), the constant-Q pulse's t^-3 energy tail and the band edge all set it:
     at 1 km it is 3.33 s (default) and 1.72 s (xi = 0, group arrival 0.77 s)."""
-    from basalseis.seismic.synthesis import _antialias
+    from basalseis.seismic.base import antialias_gain
 
     g = RayleighGreen(1000.0, **kwargs)
     last = g.last_arrival(125.0, min_frequency=2.0, derivative=1)
     fs, n = 250.0, 2 ** 16
     f = np.fft.rfftfreq(n, 1 / fs)[1:]
-    weight = _antialias(f, fs) * 2j * np.pi * f * 0.5 * (1 - np.cos(np.pi * np.clip(f - 1.0, 0, 1)))
+    weight = antialias_gain(f, fs) * 2j * np.pi * f * 0.5 * (1 - np.cos(np.pi * np.clip(f - 1.0, 0, 1)))
     energy = np.zeros(n)
     for motion in g.motions:  # Z and R: channel T has no Love waves without love_v0 (it was a zero row)
         rows = np.concatenate([np.zeros((3, 1)), g.transfer(f, motion) * weight], axis=1)

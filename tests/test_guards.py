@@ -17,13 +17,14 @@ import warnings
 import numpy as np
 import pytest
 
-from basalseis import Material, spectra
+from basalseis import Material
+from basalseis.analysis import spectra
 from basalseis.dem.system import System
 from basalseis.cli import main
 from basalseis.errors import ResumeError
-from basalseis.scenefile import write_scene
+from basalseis.scenes.scenefile import write_scene
 from basalseis.scenes import SmallDomainWarning, shear_cell
-from basalseis.simulation import SteadyStateWarning, simulate
+from basalseis.scenes.simulation import SteadyStateWarning, simulate
 
 OPTIONS = dict(duration=0.002, sample_rate=100e3, chunk_duration=0.001, max_blocks=1)
 
@@ -183,7 +184,7 @@ def test_kill_inside_a_chunk_write_resumes_to_the_same_bits(finished, tmp_path):
     out = tmp_path / "run.nc"
     child = textwrap.dedent(f"""
         import os, signal, warnings
-        import basalseis.simulation as simulation
+        import basalseis.scenes.simulation as simulation
         from basalseis.scenes import shear_cell
         calls = {{"n": 0}}
         write = simulation._append

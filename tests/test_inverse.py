@@ -21,7 +21,9 @@ import pytest
 import xarray as xr
 
 import basalseis
-from basalseis import Material, inverse, plot, regime_table, scenes, schemas, seismic, spectra
+from basalseis import Material, plot, scenes, schemas, seismic
+from basalseis.regimes import inverse, table as regime_table
+from basalseis.analysis import spectra
 from basalseis.seismic.green import RayleighGreen
 
 matplotlib.use("Agg")
@@ -292,7 +294,7 @@ def test_from_trace_recovers_the_band_limited_force_psd(table, green):
     area = plates[0].attrs["plate_area"]
     st, inv = _trace(plates[0], green, footprint_runs=plates)
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", basalseis.upscale.UncorrelatedForcingWarning)
+        warnings.simplefilter("ignore", basalseis.analysis.upscale.UncorrelatedForcingWarning)
         est = inverse.from_trace(st, inv, green, footprint_area=4 * area, diameter=0.005, band=(5.0, 100.0),
                                  table=table, window="boxcar")
     n_in = (plates[0].sizes["time"] // 160) * 160  # synthesize keeps whole blocks of 40 kHz / 250 Hz
@@ -306,7 +308,7 @@ def test_from_trace_recovers_the_band_limited_force_psd(table, green):
     assert est.psd.attrs["units"] == "N^2/Hz"
     # and the default Hann window, for real (non-periodic) traces: within the estimate's noise
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", basalseis.upscale.UncorrelatedForcingWarning)
+        warnings.simplefilter("ignore", basalseis.analysis.upscale.UncorrelatedForcingWarning)
         hann = inverse.from_trace(st, inv, green, 4 * area, 0.005, band=(5.0, 100.0), table=table)
     # band power over 20-100 Hz (about 130 periodogram bins; the Hann estimate has about half
     # as many degrees of freedom, so its relative noise is about 1/sqrt(65) = 0.12)
@@ -324,7 +326,7 @@ def test_from_trace_round_trip_or_undecidable(table, green, inertial):
     ds = run(inertial, 7)
     st, inv = _trace(ds, green)
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", basalseis.upscale.UncorrelatedForcingWarning)
+        warnings.simplefilter("ignore", basalseis.analysis.upscale.UncorrelatedForcingWarning)
         est = inverse.from_trace(st, inv, green, footprint_area=ds.attrs["plate_area"], diameter=0.005,
                                  band=(5.0, 100.0), table=table)
     if inertial < 1e-2:
@@ -345,7 +347,7 @@ def test_from_trace_uses_lambda_with_the_normal_stress(table, green):
         ds = run(3e-3, seed)
         st, inv = _trace(ds, green)
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore", basalseis.upscale.UncorrelatedForcingWarning)
+            warnings.simplefilter("ignore", basalseis.analysis.upscale.UncorrelatedForcingWarning)
             shape = inverse.from_trace(st, inv, green, ds.attrs["plate_area"], 0.005, band=(5.0, 100.0),
                                        table=table)
             both = inverse.from_trace(st, inv, green, ds.attrs["plate_area"], 0.005, band=(5.0, 100.0),
@@ -384,7 +386,7 @@ def test_from_trace_bad_input(table, green):
         inverse.from_trace(gappy, inv, green, 1.0, 0.005, table=table)
     # a ground-velocity trace with its own (unit) inventory is accepted
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", basalseis.upscale.UncorrelatedForcingWarning)
+        warnings.simplefilter("ignore", basalseis.analysis.upscale.UncorrelatedForcingWarning)
         est = inverse.from_trace(vel, vel_inv, green, ds.attrs["plate_area"], 0.005, band=(5.0, 100.0), table=table)
     assert est.regime == "intermediate"
 
@@ -395,7 +397,7 @@ def test_from_trace_bad_input(table, green):
 def test_a_real_sweep_store_tabulates(tmp_path):
     """A tiny soft shear cell (test_sweep's: kn = 3e4 N/m, dt_factor 10, 8 d x 8 d x 10 d,
     V = 1 m/s, 500 Pa), coarse-grained, recorded 10 ms at 10 kHz into a sweep store: its row
-    takes I, Phi, mu and Theta from basalseis.rheology; without the snapshots it falls back
+    takes I, Phi, mu and Theta from basalseis.analysis.rheology; without the snapshots it falls back
     on the global shear rate V / (height sqrt(P / rho_s)) = 0.145."""
     distributed = pytest.importorskip("distributed")
     cell = scenes.shear_cell(size=(8, 8), height=10, wall_velocity=1.0, pressure=500.0, dt_factor=10,
@@ -403,14 +405,14 @@ def test_a_real_sweep_store_tabulates(tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         with distributed.Client(processes=False, n_workers=1, threads_per_worker=1, dashboard_address=":0") as c:
-            basalseis.sweep([cell], tmp_path / "store", client=c, duration=0.01, sample_rate=10e3, max_blocks=1,
+            basalseis.regimes.sweep.sweep([cell], tmp_path / "store", client=c, duration=0.01, sample_rate=10e3, max_blocks=1,
                             rheology=True, progress=False, errors="warn")
         tab = regime_table.build_table(tmp_path / "store", include_unsteady=True)
     assert tab.sizes["run"] == 1 and tab["inertial_number_source"].values[0] == "rheology"
     for name in ("inertial_number", "solid_fraction", "effective_friction", "dimensionless_temperature"):
         assert np.isfinite(float(tab[name][0])) and float(tab[name][0]) > 0
     assert 0.5 < float(tab["solid_fraction"][0]) < 0.65
-    ds = next(iter(basalseis.sweep.open_runs(tmp_path / "store").values())).load()
+    ds = next(iter(basalseis.regimes.sweep.open_runs(tmp_path / "store").values())).load()
     bare = ds.drop_vars([v for v in ds.data_vars if str(v).startswith("cg_")])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -475,12 +477,12 @@ def test_shipped_table_round_trip_on_new_dem_runs(velocity):
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", scenes.SmallDomainWarning)
-        warnings.simplefilter("ignore", basalseis.simulation.SteadyStateWarning)
+        warnings.simplefilter("ignore", basalseis.scenes.simulation.SteadyStateWarning)
         cell = scenes.shear_cell(0.005, wall_velocity=velocity, pressure=2000.0, size=(8, 8), height=10,
                                  seed=2, dt_factor=10.0)
         ds = basalseis.simulate(cell, duration=0.2, sample_rate=100e3, max_blocks=3, rheology=True,
                                 progress=False)
-    true_i = float(basalseis.rheology(ds)["inertial_number"])
+    true_i = float(basalseis.analysis.rheology.rheology(ds)["inertial_number"])
     truth = regime_table.regime_of(true_i)
     plate = basalseis.infer_regime(fluctuation=spectra.fluctuation(ds, fmin=spectra.fmin_for_diameter(0.005)),
                                    mean_frequency=spectra.mean_frequency(ds), diameter=0.005,
@@ -490,8 +492,8 @@ def test_shipped_table_round_trip_on_new_dem_runs(velocity):
     ds.attrs["inertial_number"] = true_i
     green = RayleighGreen(distance=100.0)
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", basalseis.upscale.UncorrelatedForcingWarning)
-        field = basalseis.upscale.field_force(ds, 4.0, seed=0)
+        warnings.simplefilter("ignore", basalseis.analysis.upscale.UncorrelatedForcingWarning)
+        field = basalseis.analysis.upscale.field_force(ds, 4.0, seed=0)
         response = instrument_response("geophone-5hz", digitizer_gain=4e5, sampling_rate=250.0)
         st = seismic.synthesize(field, None, green, response=response, output="COUNTS", sampling_rate=250.0)
         stress = float(ds["force_y"].mean()) / ds.attrs["plate_area"]
@@ -509,10 +511,10 @@ def test_sweep_files_of_the_table_read():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", scenes.SmallDomainWarning)
         for name, n in sizes.items():
-            settings = basalseis.sweep.read_sweep(folder / name)
+            settings = basalseis.regimes.sweep.read_sweep(folder / name)
             assert len(settings["scenes"]) == n and settings["rheology"] is True
-    table_ids = {basalseis.sweep.run_id(s) for s in basalseis.sweep.read_sweep(folder / "regime_table.toml")["scenes"]}
-    held = {basalseis.sweep.run_id(s) for s in basalseis.sweep.read_sweep(folder / "regime_table_holdout.toml")["scenes"]}
+    table_ids = {basalseis.regimes.sweep.run_id(s) for s in basalseis.regimes.sweep.read_sweep(folder / "regime_table.toml")["scenes"]}
+    held = {basalseis.regimes.sweep.run_id(s) for s in basalseis.regimes.sweep.read_sweep(folder / "regime_table_holdout.toml")["scenes"]}
     assert not table_ids & held
 
 
@@ -537,11 +539,11 @@ def test_quick_sweep_files_of_the_tables_and_their_holdouts_are_disjoint(suffix)
         warnings.simplefilter("ignore", scenes.SmallDomainWarning)
         for group in (table, held):
             for name, n in group.items():
-                settings = basalseis.sweep.read_sweep(folder / name)
+                settings = basalseis.regimes.sweep.read_sweep(folder / name)
                 assert len(settings["scenes"]) == n and settings["rheology"] is True, name
                 relief = {c.plate_relief for c in settings["scenes"]}
                 assert relief == {0.8 if suffix else 0.5}, name
-                ids[name] = {basalseis.sweep.run_id(c) for c in settings["scenes"]}
+                ids[name] = {basalseis.regimes.sweep.run_id(c) for c in settings["scenes"]}
     in_table = set().union(*(ids[name] for name in table))
     assert not in_table & set().union(*(ids[name] for name in held))
 
@@ -565,8 +567,8 @@ def test_rough_sweep_files_are_the_previous_ones_on_the_seed_roughness():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", scenes.SmallDomainWarning)
         for smooth_name, rough_name in pairs:
-            smooth = basalseis.sweep.read_sweep(folder / smooth_name)
-            rough = basalseis.sweep.read_sweep(folder / rough_name)
+            smooth = basalseis.regimes.sweep.read_sweep(folder / smooth_name)
+            rough = basalseis.regimes.sweep.read_sweep(folder / rough_name)
             assert Path(rough.pop("store")).name == rough_name.removesuffix(".toml")
             assert Path(smooth.pop("store")).name == smooth_name.removesuffix(".toml")
             a, b = smooth.pop("scenes"), rough.pop("scenes")
@@ -750,7 +752,7 @@ def test_from_trace_without_power_in_the_band_is_missing(table, green):
     st, inv = _trace(ds, green)
     st[0].data[:] = 0.0
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", basalseis.upscale.UncorrelatedForcingWarning)
+        warnings.simplefilter("ignore", basalseis.analysis.upscale.UncorrelatedForcingWarning)
         est = inverse.from_trace(st, inv, green, ds.attrs["plate_area"], 0.005, band=(5.0, 100.0), table=table,
                                  normal_stress=P)
     assert est.missing and est.regime == "unknown"

@@ -7,7 +7,8 @@ import pytest
 import scipy.signal
 import xarray as xr
 
-from basalseis import regime_table, upscale
+from basalseis.regimes import table as regime_table
+from basalseis.analysis import upscale
 from basalseis.seismic.channel import flow_force_psd, line_source_psd, passing_flow, passing_psd, plot_passing
 from basalseis.seismic.green import RayleighGreen
 from basalseis.seismic.synthesis import ground_psd, inventory

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from basalseis import plot, spectra
+from basalseis import plot
+from basalseis.analysis import spectra
 
 matplotlib.use("Agg")
 

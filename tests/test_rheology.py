@@ -13,12 +13,13 @@ import pytest
 import xarray as xr
 
 import basalseis
-from basalseis import rheology as rh
+from basalseis.analysis import rheology as rh
+from basalseis.dem import coarse_grain
 from basalseis import schemas
 from basalseis.dem import Material, System
 from basalseis.dem.packing import bumpy_plate
 from basalseis.scenes import SmallDomainWarning, shear_cell
-from basalseis.simulation import SteadyStateWarning, simulate
+from basalseis.scenes.simulation import SteadyStateWarning, simulate
 from naive import cg_contact_stress, cg_fluctuations, cg_profiles, normal_forces, pairs_within
 
 warnings.filterwarnings("ignore", category=SmallDomainWarning)
@@ -73,13 +74,13 @@ def test_settings_round_trip_attrs():
 def test_kernel_is_normalised_with_the_stated_width(kernel):
     """Both kernels integrate to one, have standard deviation ``s`` and their
     CDF is the integral of the weight (quadrature on 2e5 points: 1e-9)."""
-    kind, s = rh.KERNELS[kernel], 0.7
+    kind, s = coarse_grain.KERNELS[kernel], 0.7
     u = np.linspace(-8 * s, 8 * s, 200001)
-    w = np.array([rh.kernel_weight(kind, x, s) for x in u])
+    w = np.array([coarse_grain.kernel_weight(kind, x, s) for x in u])
     du = u[1] - u[0]
     assert np.trapezoid(w, u) == pytest.approx(1.0, abs=1e-9)
     assert np.trapezoid(w * u**2, u) == pytest.approx(s**2, rel=1e-8)
-    cdf = np.array([rh.kernel_cdf(kind, x, s) for x in u[::1000]])
+    cdf = np.array([coarse_grain.kernel_cdf(kind, x, s) for x in u[::1000]])
     running = np.concatenate([[0.0], np.cumsum(0.5 * (w[1:] + w[:-1]) * du)])[::1000]
     np.testing.assert_allclose(cdf, running, atol=1e-9)
 
@@ -248,8 +249,8 @@ def test_profile_kernels_match_naive_sums(bed, kernel):
     # the contact kernel alone, on 80 of the contacts (quadrature is slow)
     con = {k: v[::8] for k, v in bed.contacts().items()}
     mine = np.zeros((y.size, 3, 3))
-    rh.contact_profile(x[con["i"], 1], con["branch"], con["force"], y[0], y[1] - y[0],
-                       rh.KERNELS[kernel], cg.width * D, cg.cutoff * cg.width * D, mine)
+    coarse_grain.contact_profile(x[con["i"], 1], con["branch"], con["force"], y[0], y[1] - y[0],
+                       coarse_grain.KERNELS[kernel], cg.width * D, cg.cutoff * cg.width * D, mine)
     sig_c = cg_contact_stress(y, x[con["i"], 1], con["branch"], con["force"], area, kernel,
                               cg.width * D, points=2001)
     np.testing.assert_allclose(mine / area, sig_c, rtol=1e-7,
@@ -379,23 +380,24 @@ def test_block_average():
 def test_rheology_rejects_a_run_without_snapshots():
     ds = xr.Dataset(attrs={"diameter": D, "density": RHO})
     with pytest.raises(ValueError, match="rheology=True"):
-        basalseis.rheology(ds)
+        basalseis.analysis.rheology.rheology(ds)
     with pytest.raises(TypeError, match="run"):
-        basalseis.rheology(42)
+        basalseis.analysis.rheology.rheology(42)
 
 
-def test_rheology_is_callable_after_importing_its_module():
-    """basalseis.rheology stays callable (the module calls rheology.rheology)."""
-    import basalseis.rheology  # noqa: F401
+def test_the_rheology_module_is_a_plain_module():
+    """basalseis.analysis.rheology is a module; the function is rheology.rheology (the old
+    callable module basalseis.rheology is tests/test_layout.py's)."""
+    import basalseis.analysis.rheology  # noqa: F401
 
-    assert callable(basalseis.rheology)
-    assert basalseis.rheology.rheology is rh.rheology
+    assert not callable(basalseis.analysis.rheology)
+    assert basalseis.analysis.rheology.rheology is rh.rheology
 
 
 def test_rheology_of_a_running_system(bed):
     """On a System: one instant, no errors; Z and Phi in the range of a
     dense bed (loose random packings: Phi 0.55-0.64; Z > 1)."""
-    out = basalseis.rheology(bed, settings={"boundary_layer": 2.0})
+    out = basalseis.analysis.rheology.rheology(bed, settings={"boundary_layer": 2.0})
     assert out.attrs["n_snapshots"] == 1
     assert 0.5 < float(out["bed_solid_fraction"]) < 0.66
     assert float(out["bed_coordination_number"]) > 1.0
@@ -443,7 +445,7 @@ def test_cell_record_with_snapshots_is_well_formed(cell_run):
     schemas.validate_dataset(ds)
     assert np.all(np.isfinite(ds["cg_contact_stress"].values))
     # the file and the dataset give the same rheology
-    a, b = basalseis.rheology(ds), basalseis.rheology(out)
+    a, b = basalseis.analysis.rheology.rheology(ds), basalseis.analysis.rheology.rheology(out)
     for name in ("friction", "inertial_number", "bed_solid_fraction"):
         assert float(a[name]) == float(b[name])
 
@@ -458,7 +460,7 @@ def test_cg_stresses_equal_the_plate_stresses(cell_run):
     plate only by the momentum change of the grains below y over the record
     and by the sampling of 250 snapshots, each ~1 % of the stress."""
     cell, ds, _ = cell_run
-    out = basalseis.rheology(ds)
+    out = basalseis.analysis.rheology.rheology(ds)
     area = ds.attrs["plate_area"]
     y = out["y"].values
     bulk = (y >= out.attrs["bulk_bottom"]) & (y <= out.attrs["bulk_top"])
@@ -482,7 +484,7 @@ def test_cell_rheology_is_physical(cell_run):
     are checked by the slow sweep): 0.25 < mu < 0.6, 0.5 < Phi < 0.64, Theta
     small, mu_w below mu_p, stderr finite and small."""
     cell, ds, _ = cell_run
-    out = basalseis.rheology(ds)
+    out = basalseis.analysis.rheology.rheology(ds)
     assert 0.02 < float(out["inertial_number"]) < 0.2
     assert 0.25 < float(out["friction"]) < 0.6
     assert 0.5 < float(out["bed_solid_fraction"]) < 0.64
@@ -499,7 +501,7 @@ def test_cell_rheology_is_physical(cell_run):
 
 def test_plot_rheology(cell_run):
     _, ds, _ = cell_run
-    out = basalseis.rheology(ds)
+    out = basalseis.analysis.rheology.rheology(ds)
     fig = basalseis.plot.rheology([out, ds, {"inertial_number": 0.01, "friction": 0.35,
                                               "label": "GDR MiDi"}])
     assert len(fig.axes) == 6
@@ -560,9 +562,9 @@ def polydisperse_build(scene):
 
 def sweep_run(velocity, runup, strains, monkeypatch):
     """One polydisperse dry shear cell of the sweep: (rheology Dataset, run Dataset)."""
-    import basalseis.runup
+    import basalseis.scenes.runup
 
-    monkeypatch.setattr(basalseis.runup, "build", polydisperse_build)
+    monkeypatch.setattr(basalseis.scenes.runup, "build", polydisperse_build)
     material = Material(D, RHO, friction=0.5)
     cell = shear_cell(diameter=D, size=(10, 10), height=20, wall_velocity=velocity,
                       pressure=10e3, material=material, seed=1, dt_factor=10)
@@ -577,7 +579,7 @@ def sweep_run(velocity, runup, strains, monkeypatch):
                       # ~0.1 F_x short of balance; these run-ups were measured with 60
                       min_blocks=runup,
                       rheology_interval=strains * block / 100)
-    out = basalseis.rheology(ds, diameter=polydisperse_build.mean_diameter)
+    out = basalseis.analysis.rheology.rheology(ds, diameter=polydisperse_build.mean_diameter)
     folder = os.environ.get("BASALSEIS_SWEEP_DIR")
     if folder:
         out.to_netcdf(os.path.join(folder, f"rheology_{velocity}.nc"))

@@ -1,4 +1,4 @@
-"""Scenes as files (basalseis.scenefile) and the ``basalseis run`` command line.
+"""Scenes as files (basalseis.scenes.scenefile) and the ``basalseis run`` command line.
 
 No DEM simulation runs here: the command line is only driven to its error
 exits, which happen before anything is built.
@@ -12,7 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from basalseis import Material, scenefile, scenes
+from basalseis import Material, scenes
+from basalseis.scenes import scenefile
 from basalseis.cli import main
 from basalseis.scenes import SmallDomainWarning
 
@@ -238,7 +239,7 @@ def test_console_script_bad_file(tmp_path):
 # Submerged scenes
 # --------------------------------------------------------------------------
 def test_round_trip_submerged_cell(tmp_path):
-    from basalseis.fluid import Fluid
+    from basalseis.dem.fluid import Fluid
 
     fluid = Fluid(density=998.0, viscosity=1.3e-3, cell_size=3.0, time_step=5e-5)
     cell = scenes.shear_cell(size=(8, 8), height=10, fluid=fluid)

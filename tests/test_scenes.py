@@ -6,9 +6,9 @@ import pytest
 
 import basalseis
 from basalseis.scenes import SmallDomainWarning, build, inclined_chute, shear_cell
-from basalseis.runup import (HEIGHT_TOLERANCE, STEADY_SIGMAS, STEADY_SUB_BLOCKS,
+from basalseis.scenes.runup import (HEIGHT_TOLERANCE, STEADY_SIGMAS, STEADY_SUB_BLOCKS,
                              SteadyStateWarning, _is_steady, _monitor)
-from basalseis.simulation import simulate, steps_per_sample
+from basalseis.scenes.simulation import simulate, steps_per_sample
 
 warnings.filterwarnings("ignore", category=SmallDomainWarning)
 
@@ -226,18 +226,18 @@ def test_fast_start_up_fails_the_momentum_balance(monkeypatch):
     reads changes by the net force on the grains: over 400 steps by minus the
     time integral of the contact forces on both plates (velocity Verlet's
     trapezoid, to round-off; gravity has no x part here)."""
-    import basalseis.runup
-    from basalseis.runup import prepare
+    import basalseis.scenes.runup
+    from basalseis.scenes.runup import prepare
 
     seen = []
-    steady_test = basalseis.runup._is_steady
+    steady_test = basalseis.scenes.runup._is_steady
 
     def watched(*args, **kwargs):
         result = steady_test(*args, **kwargs)
         seen.append(result[1])
         return result
 
-    monkeypatch.setattr(basalseis.runup, "_is_steady", watched)
+    monkeypatch.setattr(basalseis.scenes.runup, "_is_steady", watched)
     cell = shear_cell(size=(8, 8), height=10, wall_velocity=5.0, seed=1, dt_factor=10)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SmallDomainWarning)
@@ -353,7 +353,7 @@ def test_run_up_resumes_from_its_checkpoint(tmp_path, monkeypatch, kill_at):
     record has its own checkpoint.  A new run (``resume=False``) refuses an
     older run's checkpoint, and with ``overwrite=True`` deletes it, since a later
     resume would otherwise take it up."""
-    import basalseis.runup as run_up
+    import basalseis.scenes.runup as run_up
 
     cell = shear_cell(size=(8, 8), height=10, wall_velocity=5.0, seed=1, dt_factor=10,
                       plate_absorber=0.2)
@@ -404,7 +404,7 @@ def test_run_up_checkpoint_of_another_scene_or_unreadable(tmp_path):
     """A run-up checkpoint written for another scene or other stationarity settings
     is refused, naming what differs; an unreadable one (a truncated file, or one
     without the key) is reported and the run-up starts again."""
-    from basalseis.runup import _runup_key, _RunUpCheckpoint, prepare
+    from basalseis.scenes.runup import _runup_key, _RunUpCheckpoint, prepare
 
     cell = shear_cell(size=(8, 8), height=10, wall_velocity=5.0, seed=1, dt_factor=10)
     other = shear_cell(size=(8, 8), height=10, wall_velocity=5.0, seed=1, dt_factor=10,
@@ -446,7 +446,7 @@ def test_plate_absorber_damps_the_plate_ringing():
     about 15 %, times two)."""
     from scipy import signal
 
-    from basalseis.runup import modal_mass, prepare
+    from basalseis.scenes.runup import modal_mass, prepare
 
     cell = shear_cell(size=(8, 8), height=10, wall_velocity=0.138, seed=1, dt_factor=10,
                       plate_absorber=0.2)
@@ -476,12 +476,12 @@ def test_min_blocks_holds_the_run_up(monkeypatch):
     """With a stationarity test that always passes, prepare stops at the first
     comparison (2 blocks) unless min_blocks asks for more; bad values name the
     parameter."""
-    import basalseis.runup
-    from basalseis.runup import prepare
+    import basalseis.scenes.runup
+    from basalseis.scenes.runup import prepare
 
     cell = shear_cell(size=(8, 8), height=10, wall_velocity=5.0, seed=1, dt_factor=10)
-    steady_test = basalseis.runup._is_steady
-    monkeypatch.setattr(basalseis.runup, "_is_steady",
+    steady_test = basalseis.scenes.runup._is_steady
+    monkeypatch.setattr(basalseis.scenes.runup, "_is_steady",
                         lambda *args, **kwargs: (True, steady_test(*args, **kwargs)[1]))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SmallDomainWarning)
@@ -495,11 +495,11 @@ def test_min_blocks_holds_the_run_up(monkeypatch):
 
 
 def test_simulate_is_the_function_after_importing_its_module():
-    """basalseis.simulate stays the function (the module is basalseis.simulation)."""
-    import basalseis.simulation  # noqa: F401
+    """basalseis.simulate stays the function (the module is basalseis.scenes.simulation)."""
+    import basalseis.scenes.simulation  # noqa: F401
 
     assert callable(basalseis.simulate)
-    assert basalseis.simulate is basalseis.simulation.simulate
+    assert basalseis.simulate is basalseis.scenes.simulation.simulate
 
 
 @pytest.mark.parametrize("relief", [0.0, 0.5, 1.0])
@@ -558,7 +558,7 @@ def test_run_up_killed_while_settling_resumes_to_the_same_bits(tmp_path, monkeyp
     """The settling writes its own checkpoint (every settling block here, the interval set
     to 0); a run killed at its third save resumes the settling from that block, and the
     record equals the one of a run never killed, bit for bit (same thread count)."""
-    import basalseis.runup as run_up
+    import basalseis.scenes.runup as run_up
 
     cell = shear_cell(size=(8, 8), height=10, wall_velocity=5.0, seed=1, dt_factor=10)
     options = dict(duration=0.002, sample_rate=100e3, chunk_duration=0.001, max_blocks=1)

@@ -11,7 +11,7 @@ import xarray as xr
 from jsonschema import Draft202012Validator
 
 from basalseis import schemas
-from basalseis.simulation import _VARIABLES
+from basalseis.scenes.simulation import _VARIABLES
 
 N, TILES = 5, (2, 3)
 

@@ -1,4 +1,4 @@
-"""Tests of basalseis.spectra: PSD normalisation, Lambda, f_mean, f_c, tau_p.
+"""Tests of basalseis.analysis.spectra: PSD normalisation, Lambda, f_mean, f_c, tau_p.
 
 Each tolerance is justified where it is used. Sampling-error tolerances are
 set at four or more standard deviations of the estimator, and the random
@@ -14,7 +14,7 @@ import xarray as xr
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from basalseis import spectra
+from basalseis.analysis import spectra
 
 FS = 1000.0  # Hz, sampling rate of the synthetic records
 

@@ -1,4 +1,4 @@
-"""basalseis.sweep: many runs as dask.distributed tasks into one store.
+"""basalseis.regimes.sweep: many runs as dask.distributed tasks into one store.
 
 The DEM runs are tiny: an 8 d x 8 d x 10 d shear cell of soft grains (kn = 3e4 N/m,
 dt_factor 10, V = 1 m/s under 500 Pa, one steady-state block), recorded for 2 ms at 10 kHz,
@@ -26,13 +26,14 @@ import xarray as xr
 distributed = pytest.importorskip("distributed")
 
 import basalseis  # noqa: E402
-from basalseis import Material, schemas, scenes, simulation  # noqa: E402
-from basalseis import sweep as sweeps  # noqa: E402
+from basalseis import Material, schemas, scenes  # noqa: E402
+from basalseis.scenes import simulation
+from basalseis.regimes import sweep as sweeps  # noqa: E402
 from basalseis.cli import main  # noqa: E402
 from basalseis.errors import SimulationError  # noqa: E402
 
 pytestmark = [pytest.mark.filterwarnings("ignore::basalseis.scenes.SmallDomainWarning"),
-              pytest.mark.filterwarnings("ignore::basalseis.simulation.SteadyStateWarning")]
+              pytest.mark.filterwarnings("ignore::basalseis.scenes.simulation.SteadyStateWarning")]
 
 RECORD = {"duration": 0.002, "sample_rate": 10e3, "max_blocks": 1}
 SWEEP_FILE = """
@@ -117,7 +118,7 @@ def test_killed_sweep_reruns_only_the_missing_runs(tmp_path, monkeypatch):
     assert set(state) == set(ids)
     assert {state[rid] for rid in ids if rid + ".nc" not in before} <= {"partial", "pending"}
 
-    runs = basalseis.sweep(**sweeps.read_sweep(path), n_workers=2, progress=False)
+    runs = basalseis.regimes.sweep.sweep(**sweeps.read_sweep(path), n_workers=2, progress=False)
     assert list(runs["run"].values) == ids
     status = dict(zip(runs["run"].values, runs["status"].values))
     for rid in ids:  # "resumed" only if killed between the checkpoint and the rename
@@ -135,7 +136,7 @@ def test_killed_sweep_reruns_only_the_missing_runs(tmp_path, monkeypatch):
 
     with monkeypatch.context() as patch:
         patch.setattr(sweeps, "_connect", no_cluster)
-        again = basalseis.sweep(**sweeps.read_sweep(path), progress=False)
+        again = basalseis.regimes.sweep.sweep(**sweeps.read_sweep(path), progress=False)
     assert set(again["status"].values) == {"skipped"}
     np.testing.assert_array_equal(again["mu_w"].values, runs["mu_w"].values)
 
@@ -143,7 +144,7 @@ def test_killed_sweep_reruns_only_the_missing_runs(tmp_path, monkeypatch):
     assert list(manifest["runs"]) == ids
     assert all(entry["status"] == "finished" for entry in manifest["runs"].values())
     # the manifest's scenes are scene-file documents: they rebuild the scenes
-    from basalseis.scenefile import scene_from_dict
+    from basalseis.scenes.scenefile import scene_from_dict
 
     assert scene_from_dict(manifest["runs"][ids[2]]["scene"]) == _cell(2)
 
@@ -516,8 +517,8 @@ def test_command_line_dry_run_and_errors(tmp_path, capsys):
     assert "unknown key 'workers'" in capsys.readouterr().err
 
 
-def test_basalseis_sweep_is_the_module_and_calls_sweep():
-    import basalseis.sweep as module
+def test_basalseis_regimes_sweep_is_a_plain_module():
+    import basalseis.regimes.sweep as module
 
-    assert basalseis.sweep is module and callable(module)
-    assert basalseis.sweep.open_runs is sweeps.open_runs
+    assert basalseis.regimes.sweep is module and not callable(module)
+    assert module.open_runs is sweeps.open_runs and callable(module.sweep)

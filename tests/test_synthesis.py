@@ -16,7 +16,7 @@ import xarray as xr
 from obspy import UTCDateTime, read, read_inventory
 from obspy.signal.spectral_estimation import get_nhnm, get_nlnm
 
-from basalseis import spectra, upscale
+from basalseis.analysis import spectra, upscale
 from basalseis.seismic import response, synthesis
 from basalseis.seismic.synthesis import detectability, ground_psd, inventory, synthesize
 
@@ -482,6 +482,7 @@ def test_cli_synth_writes_miniseed_stationxml_and_png(tmp_path, capsys):
 def test_rayleigh_green_radial_leads_vertical_in_every_channel():
     # RayleighGreen: R / Z = i * ellipticity whatever the force; synthesize keeps that bin by bin. Channel T
     # holds Love waves when they are modelled and is an error otherwise (it was a silent zero trace).
+    from basalseis.seismic.base import antialias_gain
     from basalseis.seismic.green import RayleighGreen
 
     force = np.random.default_rng(5).normal(0.0, [1.0, 3.0, 0.5], (200000, 3))
@@ -496,7 +497,7 @@ def test_rayleigh_green_radial_leads_vertical_in_every_channel():
     spectrum = scipy.fft.rfft(force[:, [0, 2]].T - force[:, [0, 2]].mean(axis=0)[:, None], axis=1)[:, :t.size]
     love = green.transfer(f[1:], "T")
     expected = (love[0] * spectrum[0, 1:] + love[2] * spectrum[1, 1:]) * 1j * 2 * np.pi * f[1:]
-    expected *= synthesis._antialias(f[1:], 250.0) * 250.0 / 100e3  # spectrum scaling of the coarse grid
+    expected *= antialias_gain(f[1:], 250.0) * 250.0 / 100e3  # spectrum scaling of the coarse grid
     assert np.allclose(t[1:], expected, atol=1e-9 * np.abs(expected).max())
     assert "RayleighGreen(distance=100.0" in st[0].stats.processing[1]
     inv = inventory(st, flow_azimuth=10.0)

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from basalseis import regime_table
+from basalseis.regimes import table as regime_table
 
 TUTORIALS = sorted((pathlib.Path(__file__).parent.parent / "tutorials").glob("*.py"))
 RECORD_MAKER = "02_shear_cell_and_force_plate"

@@ -1,4 +1,4 @@
-"""Tests of basalseis.upscale: area scaling of PSDs, field forces, plate-size effect.
+"""Tests of basalseis.analysis.upscale: area scaling of PSDs, field forces, plate-size effect.
 
 Random records come from fixed seeds; sampling tolerances are set at four
 or more standard deviations of the estimator, as worked out next to each.
@@ -11,8 +11,8 @@ import pytest
 import scipy.signal
 import xarray as xr
 
-from basalseis import spectra, upscale
-from basalseis.upscale import UncorrelatedForcingWarning
+from basalseis.analysis import spectra, upscale
+from basalseis.analysis.upscale import UncorrelatedForcingWarning
 
 FS = 1000.0  # Hz
 PLATE = 0.04  # m^2, the seed's (40 d)^2 plate for 5 mm grains

@@ -68,7 +68,7 @@ print(f"grains: {cell.n_grains}, d = {cell.diameter * 1e3:g} mm, mass {mat.mass 
       f"k_n = {mat.kn:.3g} N/m, t_col = {mat.collision_time * 1e6:.1f} us")
 print(f"plate area A = {cell.plate_area:.4g} m^2; V = {cell.wall_velocity:g} m/s, "
       f"gamma_dot = V/H = {cell.shear_rate:.3g} 1/s, global I = {global_i:.3g} "
-      f"({basalseis.regime_table.regime_of(global_i)})")
+      f"({basalseis.regimes.table.regime_of(global_i)})")
 print(f"one strain unit H/V = {1 / cell.shear_rate * 1e3:.1f} ms of simulated time")
 
 # %% [markdown]
@@ -85,7 +85,7 @@ print(f"one strain unit H/V = {1 / cell.shear_rate * 1e3:.1f} ms of simulated ti
 duration, max_blocks = (0.01, 1) if args.quick else (0.5, 3)   # s, strain units
 start = time.perf_counter()
 with warnings.catch_warnings(record=True) as caught:
-    warnings.simplefilter("always", basalseis.simulation.SteadyStateWarning)
+    warnings.simplefilter("always", basalseis.scenes.simulation.SteadyStateWarning)
     ds = basalseis.simulate(cell, duration=duration, sample_rate=100e3, max_blocks=max_blocks,
                             rheology=True)
 wall = time.perf_counter() - start

@@ -32,7 +32,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from basalseis import spectra  # noqa: E402
+from basalseis.analysis import spectra  # noqa: E402
 
 parser = argparse.ArgumentParser(description="Spectra of the basal force, and Lambda")
 parser.add_argument("--quick", action="store_true", help="quick mode (tests)")

@@ -43,7 +43,8 @@ import numpy as np  # noqa: E402
 import obspy  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from basalseis import plot, seismic, spectra, upscale  # noqa: E402
+from basalseis import plot, seismic  # noqa: E402
+from basalseis.analysis import spectra, upscale
 from basalseis.seismic.green import RayleighGreen  # noqa: E402
 from basalseis.seismic.response import SENSORS, instrument_response  # noqa: E402
 

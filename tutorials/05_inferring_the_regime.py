@@ -7,7 +7,7 @@
 # seed names four regimes by I: quasi-static (< 1e-3), intermediate (1e-3 to 1e-2),
 # transitional (1e-2 to 0.1) and collisional (> 0.1).
 #
-# `basalseis.regime_table` holds that map as a table of steady DEM runs, one row per
+# `basalseis.regimes.table` holds that map as a table of steady DEM runs, one row per
 # run, with each run's coarse-grained I and its metrics. `basalseis.infer_regime`
 # inverts it: each metric is a trend in log I with a scatter, and the posterior over
 # log I (flat prior over the table's range) is the product of Gaussians. It returns the
@@ -35,7 +35,9 @@ import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
 import basalseis  # noqa: E402
-from basalseis import plot, regime_table, seismic, spectra, upscale  # noqa: E402
+from basalseis import plot, seismic  # noqa: E402
+from basalseis.regimes import table as regime_table
+from basalseis.analysis import spectra, upscale
 from basalseis.seismic.green import RayleighGreen  # noqa: E402
 
 parser = argparse.ArgumentParser(description="Inferring the regime of a record")
@@ -58,7 +60,7 @@ length = ds.sizes["time"] / ds.attrs["sample_rate"]
 #
 # The record's Lambda (from the seed's size-dependent f_min) and f_mean, as tutorial
 # 03 computes them, and tau_p. The flow's own I comes from coarse-graining the bed
-# (`basalseis.rheology`, from the snapshots `simulate(..., rheology=True)` took):
+# (`basalseis.analysis.rheology`, from the snapshots `simulate(..., rheology=True)` took):
 # I = gamma_dot d / sqrt(P_s / rho_s) with the shear rate and the normal stress of
 # the bed's bulk, away from the plates.
 
@@ -72,7 +74,7 @@ print(f"Lambda = {lam:.4g} (Lambda A/d^2 = {lam * grains:.4g}), f_mean = {fmean:
       f"f_mean tau_p = {fmean * tau:.4g}")
 global_i = ds.attrs["wall_velocity"] / (ds.attrs["height"] * d) * d / np.sqrt(ds.attrs["pressure"] / rho)
 if "cg_density" in ds:
-    rh = basalseis.rheology(ds)
+    rh = basalseis.analysis.rheology.rheology(ds)
     flow_i, flow_err = float(rh["inertial_number"]), float(rh["inertial_number_stderr"])
     print(f"coarse-grained I = {flow_i:.3g} +- {flow_err:.2g} ({rh.attrs['n_snapshots']} snapshots; "
           f"global V/H gives {global_i:.3g}): {regime_table.regime_of(flow_i)}")
@@ -158,7 +160,7 @@ else:
         # the mean basal normal stress (the field's rho g h cos(slope)): the cell's confining
         # pressure plus its bed's weight per area, the plate's mean load per area
         stress = float(ds["force_y"].mean()) / ds.attrs["plate_area"]
-        trace = basalseis.inverse.from_trace(st, seismic.inventory(st), green, footprint_area=4.0, diameter=d,
+        trace = basalseis.regimes.inverse.from_trace(st, seismic.inventory(st), green, footprint_area=4.0, diameter=d,
                                              kn=kn, density=rho, normal_stress=stress,
                                              table=table)
     show("from the seismogram", trace)

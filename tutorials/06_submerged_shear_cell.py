@@ -7,7 +7,7 @@
 # grains: the fluid is resolved in height on slabs of two diameters and averaged over
 # x and z (the cell is periodic there), and each grain feels Gidaspow's drag on its
 # slip relative to the local fluid, the buoyancy, and the pore-pressure gradient
-# (`basalseis.fluid` says what is resolved and what is averaged, and why).
+# (`basalseis.dem.fluid` says what is resolved and what is averaged, and why).
 #
 # Run with `python tutorials/06_submerged_shear_cell.py [--quick]`. The full run
 # (dry and water cells, 0.2 s records after up to three strain units) takes a few
@@ -26,9 +26,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 import basalseis  # noqa: E402
-from basalseis import scenes, spectra  # noqa: E402
+from basalseis import scenes  # noqa: E402
+from basalseis.analysis import spectra
 from basalseis.dem import System  # noqa: E402
-from basalseis.fluid import Fluid, buoyant_weight, terminal_velocity  # noqa: E402
+from basalseis.dem.fluid import Fluid, buoyant_weight, terminal_velocity  # noqa: E402
 
 parser = argparse.ArgumentParser(description="A submerged shear cell")
 parser.add_argument("--quick", action="store_true", help="10 ms records (tests)")

@@ -101,7 +101,7 @@ print(f"killed after {time.perf_counter() - start:.1f} s; left beside {out.name}
 # %%
 with warnings.catch_warnings():
     warnings.simplefilter("ignore", scenes.SmallDomainWarning)
-    warnings.simplefilter("ignore", basalseis.simulation.SteadyStateWarning)
+    warnings.simplefilter("ignore", basalseis.scenes.simulation.SteadyStateWarning)
     cell = scenes.shear_cell(0.005, wall_velocity=velocity, size=(8, 8), height=10, dt_factor=10,
                              seed=seed)
     begun = time.perf_counter()

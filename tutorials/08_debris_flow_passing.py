@@ -39,7 +39,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from basalseis import seismic, upscale  # noqa: E402
+from basalseis import seismic  # noqa: E402
+from basalseis.analysis import upscale
 from basalseis.seismic.green import RayleighGreen  # noqa: E402
 
 parser = argparse.ArgumentParser(description="A debris flow passing a geophone")

@@ -39,6 +39,9 @@ from numba.extending import intrinsic
 
 from .._numba import SERIAL, njit
 
+__all__ = ["AVAILABLE", "SPINS_BEFORE_YIELD", "WAIT_LIMIT_S", "atomic_add", "atomic_cas",
+           "atomic_load", "cpu_relax", "os_yield", "os_time", "wait_until", "LINE", "claim"]
+
 #: Whether the one-region step loop can run here (``sched_yield`` exists).
 AVAILABLE = sys.platform != "win32"
 _X86 = platform.machine().lower() in ("x86_64", "amd64", "i386", "i686", "x86")

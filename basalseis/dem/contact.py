@@ -38,6 +38,9 @@ import math
 
 from .._numba import KERNEL, njit
 
+__all__ = ["normal_force", "onset_weights", "end_correction", "tangential_force",
+           "damping_coefficient", "contact"]
+
 
 @njit(**KERNEL)
 def normal_force(delta, vn, kn, eta_n):

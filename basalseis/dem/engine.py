@@ -44,10 +44,13 @@ import numpy as np
 from .._numba import KERNEL, PARALLEL, SERIAL, njit, prange
 from .atomics import LINE, atomic_add, claim, wait_until
 from .contact import contact, damping_coefficient, end_correction
-from .fluid import D_TIME, P_NSUB, fluid_forces, fluid_step
+from .fluid_kernels import D_TIME, P_NSUB, fluid_forces, fluid_step
 from .neighbours import build, half_box, min_image
 from .plates import (move_rigid, rigid_contact_force, rigid_half_kick, tile_forces,
                      wall_kinematics)
+
+__all__ = ["STATUS", "OVERLAP_LIMIT", "kick_drift", "pair_forces", "accelerations", "reduce_kick",
+           "step_block", "advance", "evaluate_forces", "elastic_energy"]
 
 #: Status codes returned by :func:`advance` in ``status[0]``.
 STATUS = {
@@ -854,7 +857,7 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
     on a sample instant are not fused with the next kick, so sampled
     velocities are those of the sample time.
     ``fluid = (params, cells, fext, diag)`` is the fluid of a submerged
-    scene (see :mod:`basalseis.dem.fluid`; an empty ``fext`` means dry, and
+    scene (see :mod:`basalseis.dem.fluid_kernels`; an empty ``fext`` means dry, and
     then no fluid code runs): after the contact forces of each step the
     fluid forces at the new positions are evaluated into ``fext``, and
     every ``params[P_NSUB]`` steps (counted from step 0) the fluid advances

@@ -1,325 +1,393 @@
-"""Kernels of the fluid coupling: a y-resolved, horizontally averaged liquid.
+"""The interstitial fluid of submerged scenes, and its drag law.
 
-The user-facing side (what is resolved, what is averaged, the seed's quirks)
-is documented in :mod:`basalseis.fluid`.  Here are the equations as
-discretised.
+``basalseis.Fluid(density=1000.0, viscosity=8.9e-4)`` on a shear cell
+(``basalseis.scenes.shear_cell(..., fluid=...)``) couples a volume-averaged
+liquid to the grains, as the seed does with MFiX (Methods: Eqs. FLUID,
+EXCHANGE, FD, EXHCHANGE_PT2, GID, CD).  This module holds the user-facing
+:class:`Fluid`, the drag law in plain NumPy (a twin of the compiled kernels
+in :mod:`basalseis.dem.fluid_kernels`) and the closed forms the coupling is tested
+against: the terminal velocity of one sphere and the hindered settling
+velocity of a homogeneous suspension.
 
-Grid and kernel
----------------
-``K`` slabs of height ``h`` cover ``0 <= y <= L_y``; slab ``k`` has centre
-``y_k = (k + 1/2) h`` and volume ``nu_k = A h`` (A = Lx Lz).  A grain at
-height y is shared between the two nearest slab centres with linear (tent)
-weights ``K(y, y_k)`` summing to one; weights that would fall outside the
-box are folded into the first or last slab.  The same weights deposit grain
-quantities on slabs and interpolate slab fields to grains (seed Eq.
-EXCHANGE), so what one phase gives, the other receives exactly.  The
-fluid's no-slip floor is at y = 0 whatever walls the system has.
+What is resolved and what is averaged
+-------------------------------------
+The shear cell is periodic in x and z and bounded in y, and its mean fields
+depend on y only.  The fluid is therefore resolved in y on slabs of
+``cell_size`` diameters (default 2) spanning the whole box, and averaged
+over x and z (a one-dimensional two-fluid model; see
+:mod:`basalseis.dem.fluid_kernels` for the equations and the kernel):
 
-Per DEM step (:func:`fluid_forces`)
------------------------------------
-For every grain i (volume V_i, velocity v_i at the half step), with slab
-fields interpolated at y_i::
+* streamwise and spanwise fluid velocities u_x(y), u_z(y) follow the
+  horizontally averaged momentum equation (Eq. FLUID): viscous stress
+  ``eps_f eta_f du/dy``, gravity, the interphase exchange (Eq. EXCHANGE) and
+  the advection by the vertical flow;
+* the vertical fluid velocity follows from continuity: both phases are
+  incompressible and the bottom is impermeable, so the mixture's volume
+  flux vanishes, ``eps_f u_y = -eps_s v_y,s``;
+* the vertical pressure gradient follows from the vertical momentum balance
+  of the fluid without its inertia (``dP/dy = rho_f g_y + D_y / eps_f``,
+  with D_y the drag the grains exert on the fluid per unit volume): the
+  hydrostatic gradient plus the pore-pressure gradient of the return flow.
+  There is no mean pressure gradient along x or z (periodic, undriven).
 
-    F_d,i = (beta / eps_s)_i V_i (u_f - v_i)           (Eq. FD, drag part)
-    F_i   = F_d,i - V_i dP/dy e_y                       (Eq. FD)
+Neglected: velocity fluctuations of the fluid within a slab (no sub-slab
+turbulence or wakes), the fluid's vertical inertia, added mass and the
+Basset history force (the seed neglects the last two as well), and
+lubrication forces between grains.  This is sufficient for these scenes
+because the seed's coupling is itself volume-averaged on cells of a few
+diameters (fluid velocity fluctuations below the cell size are not resolved
+in MFiX either), and in a cell periodic in x and z every cell-averaged field
+depends on y alone; what the grains feel from the fluid is the drag on
+their slip relative to the local mean flow, the buoyancy and the
+pore-pressure gradient, which this reduction keeps.
 
-``(beta / eps_s)`` comes from :func:`exchange_per_solid` (Gidaspow, Eq.
-GID).  F_i acts on free grains; frozen plate grains feel nothing (their
-motion is prescribed) but still drag on the fluid.  The impulse
-``dt K(y_i, y_k) F_d,i`` of every grain is added to slab k's account J_k.
-Frozen grains' impulse is also summed in ``diag[D_FIXED_*]``: it is
-momentum the plates take from the fluid (an external force on the
-grains-plus-fluid system, like the floor's viscous stress).
+Seed quirks (Eq. GID)
+---------------------
+The seed prints the Wen--Yu branch as ``0.75 C_D eps_f |dV| / d eps_f^-2.65``
+and the Ergun branch's inertial term with ``eps_f``; the first lacks the
+fluid density and the solid fraction (it is not a momentum-exchange
+coefficient dimensionally) and neither reduces to the drag on one sphere.
+We implement Gidaspow's law as published (Gidaspow 1994, Eqs. 5.45-5.46;
+MFiX ``drag_gs``, which the seed ran)::
 
-Per fluid step (:func:`fluid_step`, every ``n_sub`` DEM steps, time T)
-----------------------------------------------------------------------
-Momentum of slab k along x and z, ``M_k = rho_f eps_f,k nu_k u_k``::
+    eps_f <= 0.8 (Ergun):   beta = 150 eps_s^2 eta_f / (eps_f d^2) + 1.75 rho_f eps_s |w| / d
+    eps_f >  0.8 (Wen-Yu):  beta = 0.75 C_D rho_f eps_s eps_f |w| / d * eps_f^-2.65
 
-    M_k += -J_k + T A (tau_{k+1/2} - tau_{k-1/2}) - T A (Phi_{k+1/2} - Phi_{k-1/2})
-           + T rho_f eps_f,k nu_k g
+with ``Re = rho_f eps_f |w| d / eta_f`` and the Schiller--Naumann C_D of
+Eq. CD (0.44 above Re = 1000).  The force on a grain of volume V_p is
+``-V_p grad P + beta V_p / eps_s (u_f - v)`` (Eq. FD); in the dilute limit
+it is the drag of one sphere, ``1/2 C_D rho_f (pi d^2 / 4) |w| w``.
 
-with the viscous stress ``tau = eta_f eps_f (u_{k+1} - u_k) / h`` (no slip
-at y = 0, distance h/2; free slip at the top of the box) and the advective
-flux ``Phi = rho_f (eps_f u_y)_face u_upwind``: the seed's Eq. FLUID
-averaged over x and z, explicit in time.  Interior fluxes cancel in pairs,
-so the fluid's momentum changes by exactly minus what the grains received
-(free and frozen), plus the floor's stress and gravity (kept in ``diag``
-for checks).  Then the
-new solid fraction and solid volume flux ``q_k = sum K V v_y / nu_k`` are
-deposited, and::
+The seed's Table 1 gives the fluid time step as ``dt_f = (2e-2) d``; we
+read it as ``0.02 d`` seconds with d in metres (1e-4 s for 5 mm grains,
+1e-5 s for 0.5 mm), rounded to a whole number of DEM steps.
 
-    u_k = M_k / (rho_f eps_f,k nu_k),   u_y,k = -q_k / eps_f,k,
-    dP/dy_k = rho_f g_y - J_y,k / (T nu_k eps_f,k)
-
-(continuity of two incompressible phases over an impermeable floor, and
-the fluid's vertical momentum balance without inertia).
-
-Stability: the explicit fluid update needs the sum of the slab's drag
-relaxation ``T sum(K beta V/eps_s) / (rho_f eps_f nu_k)``, its viscous
-number ``T eta_f (eps_f,lo + eps_f,hi) / (rho_f eps_f h^2)`` (faces; the
-floor at distance h/2 counts double) and its advective Courant number
-``T |q| / (eps_f h)`` to stay below 1; the step checks it and stops with
-status 5 otherwise.
-
-Layouts
--------
-``params`` (float64, ``P_SIZE``): see the ``P_*`` indices.
-``cells`` (float64, (K, ``C_SIZE``)): see the ``C_*`` indices.
-``diag`` (float64, ``D_SIZE``): see the ``D_*`` indices.
+References
+----------
+Gidaspow, D. (1994). *Multiphase Flow and Fluidization*. Academic Press.
+Schiller, L. & Naumann, A. (1933). Z. Ver. Dtsch. Ing. 77, 318.
+Syamlal, M., Rogers, W. & O'Brien, T. J. (1993). MFIX documentation,
+theory guide. DOE/METC-94/1004.
+Richardson, J. F. & Zaki, W. N. (1954). Trans. Inst. Chem. Eng. 32, 35.
 """
 import math
+import warnings
+from dataclasses import dataclass
 
 import numpy as np
 
-from .._numba import KERNEL, SERIAL, njit
+from .fluid_kernels import ERGUN_LIMIT, MIN_FLUID_FRACTION, NEWTON_REYNOLDS  # noqa: F401
 
-# params
-P_RHO, P_ETA, P_H, P_AREA, P_NSUB, P_EPS_MIN = range(6)
-P_SIZE = 6
-# cells
-(C_EPS_S, C_UX, C_UY, C_UZ, C_DPDY, C_MX, C_MZ, C_JX, C_JY, C_JZ, C_FLUX, C_COEF,
- C_EPS_F) = range(13)
-C_SIZE = 13
-# diag: floor's viscous impulse on the fluid (x, y, z) [N s], gravity
-# impulse on the fluid (x, y, z) [N s], fluid steps, time since the last
-# fluid step [s], largest stability number of the last fluid step, impulse
-# of the fixed grains (plates) on the fluid (x, y, z) [N s]
-(D_WALL_X, D_WALL_Y, D_WALL_Z, D_GRAV_X, D_GRAV_Y, D_GRAV_Z, D_STEPS, D_TIME,
- D_STABILITY, D_FIXED_X, D_FIXED_Y, D_FIXED_Z) = range(12)
-D_SIZE = 12
+__all__ = ["Fluid", "FLUIDS", "FLUID_STEP_PER_DIAMETER", "FloatingBedWarning", "drag_coefficient",
+           "momentum_exchange", "terminal_velocity", "hindered_velocity", "buoyant_weight",
+           "dimensionless_numbers", "ERGUN_LIMIT", "MIN_FLUID_FRACTION", "NEWTON_REYNOLDS"]
 
-#: Fluid fraction at or below which Gidaspow's law uses Ergun's equation.
-ERGUN_LIMIT = 0.8
-#: Reynolds number above which C_D = 0.44 (seed Eq. CD).
-NEWTON_REYNOLDS = 1000.0
-#: Smallest fluid fraction a slab may take: a floor against empty pores of
-#: the particle-to-slab kernel in the frozen plates (a dense random packing
-#: leaves eps_f >= 0.36; the floor only acts on over-filled plate slabs).
-MIN_FLUID_FRACTION = 0.2
+#: The seed's liquids (Methods): density [kg m^-3], viscosity [Pa s].
+FLUIDS = {
+    "water": {"density": 1000.0, "viscosity": 8.9e-4},
+    "viscous": {"density": 1000.0, "viscosity": 1.0e-2},
+}
+#: Seed Table 1: dt_f = FLUID_STEP_PER_DIAMETER * d [s, d in m].
+FLUID_STEP_PER_DIAMETER = 2e-2
 
 
-@njit(**KERNEL)
-def drag_coefficient(re):
-    """Schiller--Naumann C_D (seed Eq. CD); ``re`` > 0."""
-    if re < NEWTON_REYNOLDS:
-        return 24.0 / re * (1.0 + 0.15 * re**0.687)
-    return 0.44
+class FloatingBedWarning(UserWarning):
+    """The fluid is at least as dense as the grains: the bed will float or not settle."""
 
 
-@njit(**KERNEL)
-def exchange_per_solid(ef, slip, d, rho, eta):
-    """beta / eps_s of Gidaspow's law (seed Eq. GID as published) [kg m^-3 s^-1].
+def _positive(name, value, unit):
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise TypeError(f"{name} must be a real number [{unit}], got {type(value).__name__}")
+    value = float(value)
+    if not math.isfinite(value) or value <= 0.0:
+        raise ValueError(f"{name} must be a finite number > 0 {unit}, got {value!r}")
+    return value
 
-    ``ef`` fluid fraction, ``slip`` |u_f - v| [m/s], ``d`` diameter [m],
-    ``rho`` fluid density [kg/m^3], ``eta`` viscosity [Pa s].  Divided by
-    eps_s so that a lone grain (eps_s -> 0) keeps its finite drag.
+
+@dataclass(frozen=True)
+class Fluid:
+    """A Newtonian liquid filling the pores of a scene.
+
+    Parameters
+    ----------
+    density : float
+        rho_f [kg m^-3], > 0 (seed: 1000).
+    viscosity : float
+        Dynamic viscosity eta_f [Pa s], > 0 (seed: 8.9e-4, water, and 1e-2).
+    cell_size : float
+        Height of the fluid slabs [grain diameters], >= 1 (default 2: "a few
+        diameters", fine enough to resolve the shear profile of a 10 d bed).
+        Rounded so that a whole number of slabs fills the box.
+    time_step : float, optional
+        Fluid time step dt_f [s]; default the seed's ``0.02 d`` (Table 1).
+        Rounded to a whole number of DEM steps (sub-cycling).
+
+    Examples
+    --------
+    >>> water = Fluid(density=1000.0, viscosity=8.9e-4)
+    >>> Fluid.preset("viscous").viscosity
+    0.01
     """
-    es = 1.0 - ef
-    if ef <= ERGUN_LIMIT:
-        return 150.0 * es * eta / (ef * d * d) + 1.75 * rho * slip / d
-    re = rho * ef * slip * d / eta
-    if re > 0.0:
-        cd_w = drag_coefficient(re) * slip
-    else:
-        cd_w = 24.0 * eta / (rho * ef * d)  # Stokes limit of C_D |w|
-    return 0.75 * cd_w * rho * ef / d * ef ** -2.65
+
+    density: float = 1000.0
+    viscosity: float = 8.9e-4
+    cell_size: float = 2.0
+    time_step: float = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "density", _positive("density", self.density, "kg/m^3"))
+        object.__setattr__(self, "viscosity", _positive("viscosity", self.viscosity, "Pa s"))
+        size = _positive("cell_size", self.cell_size, "diameters")
+        if size < 1.0:
+            raise ValueError(f"cell_size must be >= 1 diameter (a slab must hold grains), "
+                             f"got {size!r}")
+        object.__setattr__(self, "cell_size", size)
+        if self.time_step is not None:
+            object.__setattr__(self, "time_step", _positive("time_step", self.time_step, "s"))
+
+    @classmethod
+    def preset(cls, name, **kwargs):
+        """One of the seed's liquids: ``"water"`` (8.9e-4 Pa s) or ``"viscous"`` (1e-2 Pa s)."""
+        if name not in FLUIDS:
+            raise ValueError(f"name must be one of {sorted(FLUIDS)}, got {name!r}")
+        return cls(**{**FLUIDS[name], **kwargs})
+
+    def fluid_time_step(self, diameter):
+        """dt_f [s]: ``time_step`` or the seed's ``0.02 d`` (d in m)."""
+        if self.time_step is not None:
+            return self.time_step
+        return FLUID_STEP_PER_DIAMETER * diameter
+
+    def check_grains(self, particle_density, stacklevel=2):
+        """Warn (:class:`FloatingBedWarning`) when the fluid is not lighter than the grains."""
+        if self.density >= particle_density:
+            warnings.warn(
+                f"fluid density {self.density:g} kg/m^3 is not below the grain density "
+                f"{particle_density:g} kg/m^3: the grains have no buoyant weight, the bed "
+                f"floats or never settles, and the plate carries only the confining load",
+                FloatingBedWarning, stacklevel=stacklevel + 1)
+
+    def to_dict(self):
+        """Parameters as plain data."""
+        return {"density": self.density, "viscosity": self.viscosity,
+                "cell_size": self.cell_size, "time_step": self.time_step}
+
+    def dimensionless_numbers(self, shear_rate, pressure, diameter, density,
+                              solid_fraction=None, alpha=1.0):
+        """St, I_v, I_m and N_Bag of the seed (Eqs. St, viscous_inert, modI; N_Bag).
+
+        See :func:`dimensionless_numbers` (below); ``shear_rate``
+        [s^-1], ``pressure`` [Pa], ``diameter`` [m], ``density`` the grains'
+        [kg m^-3], ``alpha`` the constant of Eq. modI.
+        """
+        return dimensionless_numbers(shear_rate, pressure, diameter, density,
+                                     solid_fraction=solid_fraction,
+                                     fluid_viscosity=self.viscosity, alpha=alpha)
 
 
-@njit(**KERNEL)
-def slab_weights(y, h, nslab):
-    """Tent weights of height ``y`` [m] on slab centres: (k0, k1, w0, w1)."""
-    s = y / h - 0.5
-    k0 = int(math.floor(s))
-    frac = s - k0
-    k1 = k0 + 1
-    if k0 < 0:
-        k0 = 0
-    if k1 < 0:
-        k1 = 0
-    if k0 > nslab - 1:
-        k0 = nslab - 1
-    if k1 > nslab - 1:
-        k1 = nslab - 1
-    return k0, k1, 1.0 - frac, frac
+# --------------------------------------------------------------------------
+# The drag law (NumPy twin of basalseis.dem.fluid_kernels.exchange_per_solid)
+# --------------------------------------------------------------------------
+def drag_coefficient(reynolds):
+    """Schiller--Naumann drag coefficient of a sphere (seed Eq. CD).
 
+    ``C_D = 24/Re (1 + 0.15 Re^0.687)`` for Re < 1000, else 0.44.
 
-@njit(**SERIAL)
-def deposit(x, v, radius, params, cells):
-    """Solid fraction, fluid fraction and solid volume flux of every slab."""
-    h = params[P_H]
-    vol = params[P_AREA] * h
-    nslab = cells.shape[0]
-    for k in range(nslab):
-        cells[k, C_EPS_S] = 0.0
-        cells[k, C_FLUX] = 0.0
-    for i in range(x.shape[0]):
-        r = radius[i]
-        vp = 4.0 / 3.0 * math.pi * r * r * r
-        k0, k1, w0, w1 = slab_weights(x[i, 1], h, nslab)
-        cells[k0, C_EPS_S] += w0 * vp
-        cells[k1, C_EPS_S] += w1 * vp
-        cells[k0, C_FLUX] += w0 * vp * v[i, 1]
-        cells[k1, C_FLUX] += w1 * vp * v[i, 1]
-    for k in range(nslab):
-        cells[k, C_EPS_S] /= vol
-        cells[k, C_FLUX] /= vol
-        cells[k, C_EPS_F] = max(1.0 - cells[k, C_EPS_S], params[P_EPS_MIN])
-
-
-@njit(**SERIAL)
-def fluid_forces(x, v, radius, fixed, params, cells, fext, dt, diag):
-    """Fluid force on every free grain into ``fext`` (N, 3) [N]; slab accounts.
-
-    ``dt`` > 0 adds each grain's drag impulse to ``cells[:, C_J*]`` [N s],
-    its time-integrated drag coefficient ``dt beta V / eps_s`` to
-    ``cells[:, C_COEF]`` [kg], and the fixed grains' impulse (the momentum
-    the plates take from the fluid, with opposite sign) to
-    ``diag[D_FIXED_*]``; ``dt = 0`` only evaluates forces.
-    """
-    rho = params[P_RHO]
-    eta = params[P_ETA]
-    h = params[P_H]
-    nslab = cells.shape[0]
-    for i in range(x.shape[0]):
-        r = radius[i]
-        vp = 4.0 / 3.0 * math.pi * r * r * r
-        k0, k1, w0, w1 = slab_weights(x[i, 1], h, nslab)
-        ef = w0 * cells[k0, C_EPS_F] + w1 * cells[k1, C_EPS_F]
-        rx = w0 * cells[k0, C_UX] + w1 * cells[k1, C_UX] - v[i, 0]
-        ry = w0 * cells[k0, C_UY] + w1 * cells[k1, C_UY] - v[i, 1]
-        rz = w0 * cells[k0, C_UZ] + w1 * cells[k1, C_UZ] - v[i, 2]
-        slip = math.sqrt(rx * rx + ry * ry + rz * rz)
-        coef = exchange_per_solid(ef, slip, 2.0 * r, rho, eta) * vp
-        fx = coef * rx
-        fy = coef * ry
-        fz = coef * rz
-        if fixed[i]:
-            fext[i, 0] = 0.0
-            fext[i, 1] = 0.0
-            fext[i, 2] = 0.0
-            if dt > 0.0:
-                diag[D_FIXED_X] -= dt * fx
-                diag[D_FIXED_Y] -= dt * fy
-                diag[D_FIXED_Z] -= dt * fz
-        else:
-            dpdy = w0 * cells[k0, C_DPDY] + w1 * cells[k1, C_DPDY]
-            fext[i, 0] = fx
-            fext[i, 1] = fy - vp * dpdy
-            fext[i, 2] = fz
-        if dt > 0.0:
-            cells[k0, C_JX] += dt * w0 * fx
-            cells[k0, C_JY] += dt * w0 * fy
-            cells[k0, C_JZ] += dt * w0 * fz
-            cells[k1, C_JX] += dt * w1 * fx
-            cells[k1, C_JY] += dt * w1 * fy
-            cells[k1, C_JZ] += dt * w1 * fz
-            cells[k0, C_COEF] += dt * w0 * coef
-            cells[k1, C_COEF] += dt * w1 * coef
-
-
-@njit(**SERIAL)
-def _advance_momentum(params, cells, gravity, span, col_m, col_u, col_j, axis, diag, d_wall):
-    """Explicit update of one horizontal momentum component over ``span`` [s]."""
-    rho = params[P_RHO]
-    eta = params[P_ETA]
-    h = params[P_H]
-    area = params[P_AREA]
-    vol = area * h
-    nslab = cells.shape[0]
-    # fluxes through the faces, computed from the old velocities first
-    for k in range(nslab):
-        cells[k, col_m] -= cells[k, col_j]
-        cells[k, col_m] += span * rho * cells[k, C_EPS_F] * vol * gravity[axis]
-    # bottom wall: no slip at y = 0, at distance h/2 from the first centre
-    tau_b = eta * cells[0, C_EPS_F] * cells[0, col_u] / (0.5 * h)
-    cells[0, col_m] -= span * area * tau_b
-    diag[d_wall] -= span * area * tau_b
-    for k in range(nslab - 1):
-        ef_face = 0.5 * (cells[k, C_EPS_F] + cells[k + 1, C_EPS_F])
-        tau = eta * ef_face * (cells[k + 1, col_u] - cells[k, col_u]) / h
-        # volume flux of fluid upwards through the face, eps_f u_y = -q
-        flux = -0.5 * (cells[k, C_FLUX] + cells[k + 1, C_FLUX])
-        up = cells[k, col_u] if flux > 0.0 else cells[k + 1, col_u]
-        transfer = span * area * (tau - rho * flux * up)
-        cells[k, col_m] += transfer
-        cells[k + 1, col_m] -= transfer
-
-
-@njit(**SERIAL)
-def fluid_step(x, v, radius, params, cells, gravity, diag, status):
-    """One fluid step over the time ``diag[D_TIME]`` accumulated since the last.
-
-    Returns nothing; on an unstable step ``status[0] = 5`` and ``status[2]``
-    is the slab.
-    """
-    span = diag[D_TIME]
-    if span <= 0.0:
-        return
-    rho = params[P_RHO]
-    h = params[P_H]
-    vol = params[P_AREA] * h
-    nslab = cells.shape[0]
-    eta = params[P_ETA]
-    worst = 0.0
-    for k in range(nslab):
-        ef = cells[k, C_EPS_F]
-        # drag relaxation of the slab, plus explicit viscous diffusion through
-        # its two faces (the floor counts double: distance h/2) and advection
-        drag = cells[k, C_COEF] / (rho * ef * vol)
-        ef_lo = 2.0 * ef if k == 0 else 0.5 * (ef + cells[k - 1, C_EPS_F])
-        ef_hi = 0.0 if k == nslab - 1 else 0.5 * (ef + cells[k + 1, C_EPS_F])
-        viscous = span * eta * (ef_lo + ef_hi) / (rho * ef * h * h)
-        advective = span * abs(cells[k, C_FLUX]) / (ef * h)
-        number = drag + viscous + advective
-        if number > worst:
-            worst = number
-            if worst >= 1.0 and status[0] == 0:
-                status[0] = 5
-                status[2] = k
-    diag[D_STABILITY] = worst
-    mass = 0.0
-    for k in range(nslab):
-        mass += rho * cells[k, C_EPS_F] * vol
-    diag[D_GRAV_X] += span * mass * gravity[0]
-    diag[D_GRAV_Z] += span * mass * gravity[2]
-    _advance_momentum(params, cells, gravity, span, C_MX, C_UX, C_JX, 0, diag, D_WALL_X)
-    _advance_momentum(params, cells, gravity, span, C_MZ, C_UZ, C_JZ, 2, diag, D_WALL_Z)
-    # vertical: pressure gradient from the mean drag on the fluid over the span
-    for k in range(nslab):
-        cells[k, C_DPDY] = rho * gravity[1] - cells[k, C_JY] / (span * vol * cells[k, C_EPS_F])
-    deposit(x, v, radius, params, cells)
-    for k in range(nslab):
-        m_f = rho * cells[k, C_EPS_F] * vol
-        cells[k, C_UX] = cells[k, C_MX] / m_f
-        cells[k, C_UZ] = cells[k, C_MZ] / m_f
-        cells[k, C_UY] = -cells[k, C_FLUX] / cells[k, C_EPS_F]
-        cells[k, C_JX] = 0.0
-        cells[k, C_JY] = 0.0
-        cells[k, C_JZ] = 0.0
-        cells[k, C_COEF] = 0.0
-    diag[D_STEPS] += 1.0
-    diag[D_TIME] = 0.0
-
-
-def new_state(x, v, radius, box, density, viscosity, slab_height, n_sub, gravity):
-    """Arrays of a fluid at rest with a hydrostatic pressure gradient.
+    Parameters
+    ----------
+    reynolds : float or array
+        Particle Reynolds number (> 0).
 
     Returns
     -------
-    params (P_SIZE,), cells (K, C_SIZE), diag (D_SIZE,)
+    float or numpy.ndarray
     """
-    nslab = max(1, int(round(box[1] / slab_height)))
-    h = box[1] / nslab
-    params = np.zeros(P_SIZE)
-    params[P_RHO] = density
-    params[P_ETA] = viscosity
-    params[P_H] = h
-    params[P_AREA] = box[0] * box[2]
-    params[P_NSUB] = n_sub
-    params[P_EPS_MIN] = MIN_FLUID_FRACTION
-    cells = np.zeros((nslab, C_SIZE))
-    deposit(x, v, radius, params, cells)
-    cells[:, C_DPDY] = density * gravity[1]
-    cells[:, C_UY] = -cells[:, C_FLUX] / cells[:, C_EPS_F]
-    diag = np.zeros(D_SIZE)
-    return params, cells, diag
+    re = np.asarray(reynolds, dtype=float)
+    with np.errstate(divide="ignore"):
+        cd = np.where(re < NEWTON_REYNOLDS, 24.0 / re * (1.0 + 0.15 * re**0.687), 0.44)
+    return cd if cd.ndim else float(cd)
+
+
+def momentum_exchange(fluid_fraction, slip, diameter, fluid):
+    """Gidaspow's momentum-exchange coefficient beta (seed Eq. GID, as published).
+
+    Parameters
+    ----------
+    fluid_fraction : float or array
+        eps_f, in (0, 1].
+    slip : float or array
+        |u_f - v|, the fluid velocity relative to the grain [m s^-1], >= 0.
+    diameter : float
+        Grain diameter d [m].
+    fluid : Fluid
+
+    Returns
+    -------
+    float or numpy.ndarray
+        beta [kg m^-3 s^-1]; the drag on one grain of volume V_p is
+        ``beta V_p / eps_s (u_f - v)`` (Eq. FD).
+    """
+    ef = np.asarray(fluid_fraction, dtype=float)
+    w = np.abs(np.asarray(slip, dtype=float))
+    es = 1.0 - ef
+    rho, eta, d = fluid.density, fluid.viscosity, diameter
+    ergun = 150.0 * es**2 * eta / (ef * d**2) + 1.75 * rho * es * w / d
+    re = np.maximum(rho * ef * w * d / eta, 1e-300)
+    wen_yu = 0.75 * drag_coefficient(re) * rho * es * ef * w / d * ef**-2.65
+    # Stokes limit of Wen-Yu at w = 0 (C_D w -> 24 eta / (rho eps_f d))
+    stokes = 18.0 * eta * es / d**2 * ef**-2.65
+    wen_yu = np.where(w > 0, wen_yu, stokes)
+    beta = np.where(ef <= ERGUN_LIMIT, ergun, wen_yu)
+    return beta if beta.ndim else float(beta)
+
+
+def _settling_slip(rhs, fluid_fraction, diameter, fluid):
+    """Slip w > 0 with ``beta(w) w / (eps_s eps_f) = rhs`` [m s^-1]."""
+    from scipy.optimize import brentq
+
+    ef = fluid_fraction
+    es = 1.0 - ef
+
+    def balance(w):
+        return momentum_exchange(ef, w, diameter, fluid) * w / (es * ef) - rhs
+
+    hi = 1e-3
+    while balance(hi) < 0:
+        hi *= 2.0
+        if hi > 1e4:
+            raise ValueError("no settling velocity below 1e4 m/s")
+    return brentq(balance, 0.0, hi, xtol=1e-14, rtol=1e-13)
+
+
+def terminal_velocity(diameter, particle_density, fluid, gravity=9.81):
+    """Terminal settling speed of one sphere in unbounded fluid [m s^-1].
+
+    Solves ``1/2 C_D(Re) rho_f (pi d^2/4) w^2 = (rho_p - rho_f) g pi d^3/6``
+    with the Schiller--Naumann C_D (seed Eq. CD), the dilute limit of
+    Gidaspow's law.  For Re << 1 it is Stokes' ``(rho_p - rho_f) g d^2 /
+    (18 eta_f)``.
+
+    Parameters
+    ----------
+    diameter : float
+        d [m].
+    particle_density : float
+        rho_p [kg m^-3], > fluid density.
+    fluid : Fluid
+    gravity : float
+        g [m s^-2].
+    """
+    from scipy.optimize import brentq
+
+    drho = particle_density - fluid.density
+    if drho <= 0:
+        raise ValueError(f"particle_density ({particle_density} kg/m^3) must exceed the fluid "
+                         f"density ({fluid.density} kg/m^3) for the sphere to settle")
+    rho, eta, d = fluid.density, fluid.viscosity, diameter
+
+    def balance(w):
+        re = rho * w * d / eta
+        return 0.75 * drag_coefficient(re) * rho * w * w / d - drho * gravity
+
+    hi = drho * gravity * d * d / (18.0 * eta) * 2.0
+    return brentq(balance, 1e-300, hi, xtol=1e-15, rtol=1e-13)
+
+
+def hindered_velocity(solid_fraction, diameter, particle_density, fluid, gravity=9.81):
+    """Settling speed of a homogeneous suspension over an impermeable floor [m s^-1].
+
+    With the fluid's vertical inertia neglected and zero net volume flux
+    (``eps_f u_f + eps_s v = 0``), a grain's weight minus buoyancy is
+    carried by the drag and by the pore-pressure gradient of the return
+    flow, ``beta(w) w = eps_s eps_f (rho_p - rho_f) g`` for the slip
+    ``w = u_f - v``; the grains then sink at ``eps_f w`` (Gidaspow's law,
+    seed Eq. GID; in the Wen--Yu branch at low Re this is a Richardson--Zaki
+    law ``v_t eps_f^n`` with n = 4.65, the slip's 3.65 plus one for the
+    return flow).
+
+    Parameters
+    ----------
+    solid_fraction : float
+        eps_s, in (0, 0.8).
+    diameter, particle_density, fluid, gravity
+        As for :func:`terminal_velocity`.
+
+    Returns
+    -------
+    float
+        The grains' mean sinking speed (positive) [m s^-1].
+    """
+    es = float(solid_fraction)
+    if not 0.0 < es < 1.0 - MIN_FLUID_FRACTION:
+        raise ValueError(f"solid_fraction must be in (0, {1 - MIN_FLUID_FRACTION}), got {es!r}")
+    drho = particle_density - fluid.density
+    if drho <= 0:
+        raise ValueError("particle_density must exceed the fluid density")
+    ef = 1.0 - es
+    slip = _settling_slip(drho * gravity, ef, diameter, fluid)
+    return ef * slip
+
+
+def buoyant_weight(volume, particle_density, fluid, gravity=9.81):
+    """Weight minus buoyancy of grains of total ``volume`` [m^3]: ``(rho_p - rho_f) g V`` [N]."""
+    return (particle_density - fluid.density) * gravity * volume
+
+
+# --------------------------------------------------------------------------
+# The seed's dimensionless numbers
+# --------------------------------------------------------------------------
+def dimensionless_numbers(shear_rate, pressure, diameter, density, solid_fraction=None,
+                          fluid_viscosity=None, alpha=1.0):
+    """Table 1 numbers of the seed.
+
+    Parameters
+    ----------
+    shear_rate : float
+        Shear rate gamma_dot [s^-1] (its magnitude is used).
+    pressure : float
+        Solid pressure P_s [Pa], > 0.
+    diameter : float
+        Grain diameter d [m].
+    density : float
+        Solid density rho_s [kg m^-3].
+    solid_fraction : float, optional
+        Phi, for the Bagnold number.
+    fluid_viscosity : float, optional
+        Interstitial fluid viscosity eta_f [Pa s]; without it only I and
+        N_Sav are returned.
+    alpha : float
+        Fitting constant of Eq. modI (order one, Amarsid et al. 2017).
+
+    Returns
+    -------
+    dict
+        ``inertial_number`` (Eq. I), ``savage_number`` (I^2); with a fluid
+        also ``viscous_number`` (Eq. viscous_inert), ``stokes_number``
+        (Eq. St), ``modified_inertial_number`` (Eq. modI) and
+        ``bagnold_number`` (Iverson 1997).
+    """
+    rate = abs(shear_rate)
+    inertial = rate * diameter / math.sqrt(pressure / density) if pressure > 0 else math.nan
+    out = {"inertial_number": inertial, "savage_number": inertial**2}
+    if fluid_viscosity is not None:
+        viscous = fluid_viscosity * rate / pressure
+        stokes = rate * diameter**2 * density / fluid_viscosity
+        out["viscous_number"] = viscous
+        out["stokes_number"] = stokes
+        out["modified_inertial_number"] = math.sqrt(alpha * viscous + inertial**2)
+        if solid_fraction is not None:
+            out["bagnold_number"] = solid_fraction / (1.0 - solid_fraction) * stokes
+    return out
+
+
+def __getattr__(name):
+    # basalseis.dem.fluid held the compiled kernels before they moved to fluid_kernels
+    from . import fluid_kernels
+
+    if name.startswith("__") or not hasattr(fluid_kernels, name):
+        raise AttributeError(f"module 'basalseis.dem.fluid' has no attribute {name!r}")
+    import warnings as _warnings
+
+    _warnings.warn(f"basalseis.dem.fluid.{name} has moved to basalseis.dem.fluid_kernels.{name}",
+                   DeprecationWarning, stacklevel=2)
+    return getattr(fluid_kernels, name)

@@ -7,6 +7,9 @@ DAMP, TCOL and Table 1), which is MFiX-DEM's default model.
 import math
 from dataclasses import dataclass, field, replace
 
+__all__ = ["MAX_DT_FACTOR", "TANGENTIAL_PRESETS", "STABILITY_COORDINATION", "damping_factor",
+           "Material"]
+
 #: Largest accepted ``dt_factor`` (steps per collision).  The error of e_n and t_col falls
 #: as dt^2 and is below 1e-5 at 400 (docs/validation/dt_factor.md); 1000 steps per
 #: collision cost 20 times the seed's 50 and gain nothing measurable, while a mistyped

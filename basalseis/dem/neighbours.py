@@ -19,6 +19,8 @@ import numpy as np
 
 from .._numba import KERNEL, PARALLEL, SERIAL, njit, prange
 
+__all__ = ["min_image", "half_box", "cell_index", "overlapping", "build", "cells_for"]
+
 
 @njit(**KERNEL)
 def min_image(d, length, half):

@@ -21,13 +21,15 @@ The tangential spring is read from the stored history and never written:
 the kernel works on a one-row copy, so listing contacts leaves the run's bits
 untouched.
 
-Used by :meth:`basalseis.dem.System.contacts` and :mod:`basalseis.rheology`
+Used by :meth:`basalseis.dem.System.contacts` and :mod:`basalseis.analysis.rheology`
 (contact stress, coordination number, force distributions).
 """
 import numpy as np
 
 from .._numba import SERIAL, njit
 from .contact import contact, damping_coefficient
+
+__all__ = ["list_contacts"]
 
 
 @njit(**SERIAL)

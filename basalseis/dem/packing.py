@@ -5,6 +5,8 @@ with the seed's axes (x streamwise, y up, z spanwise).
 """
 import numpy as np
 
+__all__ = ["bumpy_plate", "loose_lattice", "slab_volume_fraction"]
+
 
 def _rng(seed):
     return seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)

@@ -40,6 +40,9 @@ import numpy as np
 
 from .._numba import SERIAL, njit
 
+__all__ = ["RIGID_SIZE", "tile_forces", "rigid_contact_force", "rigid_half_kick", "move_rigid",
+           "wall_kinematics"]
+
 
 @njit(**SERIAL)
 def tile_forces(f, plate_idx, plate_tile, out):

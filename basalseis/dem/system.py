@@ -11,10 +11,13 @@ import numpy as np
 from .. import _numba
 from ..errors import SimulationError
 from . import atomics, engine
-from . import fluid as fluid_kernels
+from . import fluid_kernels
 from .material import Material
 from .neighbours import build, cells_for, overlapping
 from .plates import RIGID_SIZE
+
+__all__ = ["BLOCK_PARTICLE_STEPS", "OVERLAP_TOLERANCE", "DEFAULT_SKIN", "PARALLEL_MIN_PARTICLES",
+           "PARALLEL_MIN_PARTICLES_SPIN", "PARALLEL_MIN_PARTICLES_TBB", "System"]
 
 _AXES = {"x": 0, "y": 1, "z": 2}
 #: Particle-steps per kernel call of :meth:`System.run` and :meth:`System.record`:
@@ -651,8 +654,8 @@ class System:
         """Fill the box with a liquid, two-way coupled to the grains.
 
         The fluid is resolved in y on slabs of ``fluid.cell_size`` diameters
-        and averaged over x and z (see :mod:`basalseis.fluid` and
-        :mod:`basalseis.dem.fluid`); it starts at rest with a hydrostatic
+        and averaged over x and z (see :mod:`basalseis.dem.fluid` and
+        :mod:`basalseis.dem.fluid_kernels`); it starts at rest with a hydrostatic
         pressure gradient along gravity's y component.  x and z must be
         periodic.  Free grains then feel drag, buoyancy and the
         pore-pressure gradient; fixed grains feel nothing but drag on the
@@ -663,7 +666,7 @@ class System:
         fluid : basalseis.Fluid or None
             ``None`` removes the fluid (dry again).
         """
-        from ..fluid import Fluid
+        from .fluid import Fluid
 
         if fluid is None:
             self.fluid = None

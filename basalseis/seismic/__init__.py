@@ -4,8 +4,15 @@ Rooms:
 
 * :mod:`basalseis.seismic.green` -- Green's functions from the plate to a
   station (``RayleighGreen`` with Rayleigh and Love waves, ``LambGreen``,
-  ``EmpiricalGreen``, ``footprint``, ``rayleigh_constants``).
-* :mod:`basalseis.seismic.lamb` -- Lamb's problem (``LambGreen``).
+  ``EmpiricalGreen``, ``footprint``, ``rayleigh_constants``), the public
+  module that gathers those below.
+* :mod:`basalseis.seismic.base` -- the base class ``Green``,
+  ``response_end`` and ``antialias_gain``, shared by the Green's functions
+  and the synthesis.
+* :mod:`basalseis.seismic.rayleigh` -- Tsai et al.'s far-field model
+  (``RayleighGreen``, ``rayleigh_constants``).
+* :mod:`basalseis.seismic.lamb` -- Lamb's problem (``LambGreen``), on the
+  half-space solution of :mod:`basalseis.seismic.halfspace`.
 * :mod:`basalseis.seismic.channel` -- sources along a channel:
   ``line_source_psd`` (the incoherent line integral, Tsai et al. 2012
   Eq. 5), ``flow_force_psd``, ``passing_psd``, ``passing_flow`` and
@@ -23,18 +30,22 @@ ObsPy loads on first use.
 from importlib import import_module
 
 _LAZY = {
+    "base": ("basalseis.seismic.base", None),
+    "rayleigh": ("basalseis.seismic.rayleigh", None),
     "green": ("basalseis.seismic.green", None),
     "response": ("basalseis.seismic.response", None),
     "synthesis": ("basalseis.seismic.synthesis", None),
     "lamb": ("basalseis.seismic.lamb", None),
     "channel": ("basalseis.seismic.channel", None),
-    "Green": ("basalseis.seismic.green", "Green"),
-    "RayleighGreen": ("basalseis.seismic.green", "RayleighGreen"),
-    "LambGreen": ("basalseis.seismic.green", "LambGreen"),
+    "Green": ("basalseis.seismic.base", "Green"),
+    "response_end": ("basalseis.seismic.base", "response_end"),
+    "antialias_gain": ("basalseis.seismic.base", "antialias_gain"),
+    "RayleighGreen": ("basalseis.seismic.rayleigh", "RayleighGreen"),
+    "LambGreen": ("basalseis.seismic.lamb", "LambGreen"),
     "EmpiricalGreen": ("basalseis.seismic.green", "EmpiricalGreen"),
     "footprint": ("basalseis.seismic.green", "footprint"),
-    "rayleigh_constants": ("basalseis.seismic.green", "rayleigh_constants"),
-    "PhaseVelocityLawWarning": ("basalseis.seismic.green", "PhaseVelocityLawWarning"),
+    "rayleigh_constants": ("basalseis.seismic.rayleigh", "rayleigh_constants"),
+    "PhaseVelocityLawWarning": ("basalseis.seismic.rayleigh", "PhaseVelocityLawWarning"),
     "line_source_psd": ("basalseis.seismic.channel", "line_source_psd"),
     "flow_force_psd": ("basalseis.seismic.channel", "flow_force_psd"),
     "passing_psd": ("basalseis.seismic.channel", "passing_psd"),

@@ -8,13 +8,13 @@ a strip of about 1e6 m, to leave out 1e-6 of the energy of a channel at 0.1 Hz
 and 600 m)
 are the wrong tools. Here the station PSD is the incoherent sum of point
 responses along the channel (forces uncorrelated in space, the assumption of
-:mod:`basalseis.upscale` and of Tsai et al. 2012, Eq. 5):
+:mod:`basalseis.analysis.upscale` and of Tsai et al. 2012, Eq. 5):
 
 * :func:`line_source_psd` -- the ground PSD at a station ``distance`` m from
   a straight channel: infinite, or a segment of given length and offset.
 * :func:`flow_force_psd` -- the basal force PSD per unit area of a flow of
   given inertial number and grain size, from the regime table or a run,
-  upscaled by the footprint model (:func:`basalseis.upscale.scale_psd`).
+  upscaled by the footprint model (:func:`basalseis.analysis.upscale.scale_psd`).
 * :func:`passing_psd` -- the station PSD over time while a flow front of
   given length, width and speed runs past (a model spectrogram), each part of
   the flow at its own distance and emission time.
@@ -40,7 +40,7 @@ int exp(-beta cosh s) ds, beta = 2 pi f r0 / (v_u Q) (their Eq. 5):
 
 PSDs
 ----
-All PSDs are one-sided (``sum P df`` = variance, as :mod:`basalseis.spectra`).
+All PSDs are one-sided (``sum P df`` = variance, as :mod:`basalseis.analysis.spectra`).
 Tsai et al. (2012) and eseis write their level with the two-sided force PSD of
 the impacts (the impulse rate times the squared impulse), so for the same
 physical source basalseis' level is **twice** theirs (+3.01 dB); with eseis'
@@ -67,7 +67,6 @@ from __future__ import annotations
 
 import math
 import numbers
-import warnings
 
 import numpy as np
 import scipy.integrate
@@ -76,7 +75,8 @@ import xarray as xr
 
 from .. import __version__
 from . import response as _response
-from .green import RayleighGreen, _frequency, _number
+from .base import _frequency, _number
+from .rayleigh import RayleighGreen
 
 __all__ = ["line_source_psd", "flow_force_psd", "passing_psd", "passing_flow", "plot_passing"]
 
@@ -346,16 +346,16 @@ def flow_force_psd(frequency, inertial_number=None, diameter=None, *, normal_str
                    scene="shear_cell", component="force_y"):
     r"""Basal normal-force PSD per unit area of a flow, N^2/(Hz m^2), from the regime table or a run.
 
-    From the regime table (:func:`basalseis.regime_table.load_table`): the
+    From the regime table (:func:`basalseis.regimes.table.load_table`): the
     rows of ``scene`` whose grain diameter is closest to ``diameter`` (within a
     factor 1.5), their tabulated spectra ``psd`` (the force PSD over <F>^2,
     Hz^-1, seed Eq. PSD) interpolated linearly in log10 I between the two
     rows that bracket ``inertial_number`` and log-log in frequency, times
     <F>^2 = (normal_stress * plate_area)^2, then scaled from the plate to one
     square metre by the footprint model, seed Eq. (P_sc) through
-    :func:`basalseis.upscale.scale_psd` (PSD proportional to area, forces
+    :func:`basalseis.analysis.upscale.scale_psd` (PSD proportional to area, forces
     uncorrelated in space). From a run: its periodogram
-    (:func:`basalseis.spectra.psd`), log-binned (10 per decade), scaled the
+    (:func:`basalseis.analysis.spectra.psd`), log-binned (10 per decade), scaled the
     same way from its ``plate_area``.
 
     Parameters
@@ -397,7 +397,7 @@ def flow_force_psd(frequency, inertial_number=None, diameter=None, *, normal_str
         ``table_frequency_range`` (Hz: below it the spectrum is held at its
         lowest bin's value, white; above, at its highest) and
         ``uncorrelated_forcing_assumption`` (``"violated"`` below I = 0.1,
-        where :class:`~basalseis.upscale.UncorrelatedForcingWarning` is issued;
+        where :class:`~basalseis.analysis.upscale.UncorrelatedForcingWarning` is issued;
         ``"unchecked"`` when I is unknown).
 
     Raises
@@ -411,7 +411,8 @@ def flow_force_psd(frequency, inertial_number=None, diameter=None, *, normal_str
     ----------
     .. [5] Zrelak, Breard & Dufek, *JGR: Earth Surface*, Eqs. (PSD) and (P_sc).
     """
-    from .. import regime_table, spectra, upscale
+    from ..analysis import spectra, upscale
+    from ..regimes import table as regime_table
 
     f = _frequency(frequency)
     if run is not None:

@@ -18,7 +18,7 @@ Conventions
   ``force_y`` normal to the plate and positive pressing into the ground,
   ``force_z`` spanwise. A 1-D force is taken as ``force_y``.
 * Static loads radiate nothing: each force component's mean is removed.
-* PSDs are one-sided and Parseval-normalised as in :mod:`basalseis.spectra`,
+* PSDs are one-sided and Parseval-normalised as in :mod:`basalseis.analysis.spectra`,
   ``sum P(f_k) df = variance``; for uncorrelated force components the
   station PSD is ``sum_c |G_c|^2 S_c`` times ``(2 pi f)^2`` for velocity.
   Cross-spectra between force components are neglected by :func:`ground_psd`
@@ -38,11 +38,12 @@ first ``n_out // 2 + 1`` bins of the input's (same spacing 1/T), and
 ``u = irfft(U * sampling_rate, n_out)``. This is exact band-limited
 (Fourier) resampling. The anti-alias filter is zero-phase: flat (gain 1) up
 to :data:`PASSBAND_FRACTION` = 0.8 of the output Nyquist frequency, then a
-raised-cosine taper to 0 at Nyquist, so nothing aliases and the "usable
-band" is f <= 0.8 f_Nyquist. A real digitiser's causal FIR group delay is not
-modelled. The ratio fs / sampling_rate must be a rational p / q (e.g. 400 for
-100 kHz -> 250 Hz); a periodic record is cut to a whole number of p input
-samples, dropping less than one block.
+raised-cosine taper to 0 at Nyquist
+(:func:`~basalseis.seismic.base.antialias_gain`), so nothing aliases and the
+"usable band" is f <= 0.8 f_Nyquist. A real digitiser's causal FIR group
+delay is not modelled. The ratio fs / sampling_rate must be a rational p / q
+(e.g. 400 for 100 kHz -> 250 Hz); a periodic record is cut to a whole number
+of p input samples, dropping less than one block.
 
 By default (``periodic=True``) the record is taken as one period of a steady
 flow: the convolution is circular, so the trace is stationary, has the
@@ -81,8 +82,10 @@ import numpy as np
 import scipy.fft
 import xarray as xr
 
-from .. import __version__, spectra
+from .. import __version__
+from ..analysis import spectra
 from . import response as _response
+from .base import PASSBAND_FRACTION, antialias_gain, response_end
 
 __all__ = [
     "OUTPUTS",
@@ -107,8 +110,6 @@ UNITS = {"DISP": "m", "VEL": "m s-1", "ACC": "m s-2", "COUNTS": "count"}
 PSD_UNITS = {"DISP": "m2 Hz-1", "VEL": "m2 s-2 Hz-1", "ACC": "m2 s-4 Hz-1", "COUNTS": "count2 Hz-1"}
 _SEED_UNITS = {"DISP": "M", "VEL": "M/S", "ACC": "M/S**2"}
 _DERIVATIVE = {"DISP": 0, "VEL": 1, "ACC": 2}
-#: Fraction of the output Nyquist frequency up to which the anti-alias filter is flat.
-PASSBAND_FRACTION = 0.8
 _MOTIONS = ("Z", "R", "T")
 _COMPONENTS = ("x", "y", "z")
 _BROADBAND_PERIOD = 10.0  # s: corner periods at or above it take the broadband band codes
@@ -232,8 +233,6 @@ def _check_stage_rates(resp, sampling_rate):
 def _last_arrival(green, max_frequency, min_frequency, derivative):
     """When the response has all arrived, s: ``green.last_arrival`` if it has one, else
     :func:`basalseis.seismic.green.response_end` from its transfer function."""
-    from .green import response_end
-
     method = getattr(green, "last_arrival", None)
     if callable(method):
         return float(method(max_frequency, min_frequency=min_frequency, derivative=derivative))
@@ -430,14 +429,6 @@ def _rate_ratio(fs, sr):
     return ratio.numerator, ratio.denominator
 
 
-def _antialias(frequency, sampling_rate):
-    """Zero-phase anti-alias gain: 1 up to 0.8 Nyquist, raised cosine to 0 at Nyquist."""
-    nyquist = 0.5 * sampling_rate
-    edge = PASSBAND_FRACTION * nyquist
-    x = np.clip((np.asarray(frequency) - edge) / (nyquist - edge), 0.0, 1.0)
-    return 0.5 * (1.0 + np.cos(np.pi * x))
-
-
 def synthesize(force, sample_rate, green, response=None, output="VEL", network="XX", station="BSL01", location="",
                sampling_rate=250.0, starttime=None, *, components="Z", periodic=True, coda=None):
     """Synthetic seismogram of a basal force record at a station.
@@ -449,7 +440,7 @@ def synthesize(force, sample_rate, green, response=None, output="VEL", network="
         positive pressing into the ground); shape (n, 3) holds ``force_x``,
         ``force_y``, ``force_z``. A run Dataset (:func:`basalseis.simulate`)
         contributes whichever of ``force_x/y/z`` it has; a 1-D DataArray
-        (e.g. :func:`basalseis.upscale.field_force`) is the component its name
+        (e.g. :func:`basalseis.analysis.upscale.field_force`) is the component its name
         ends in (``..._force_x``), else ``force_y``; a DataArray with a
         ``component`` dimension gives x, y and z. Means are removed.
     sample_rate : float or None
@@ -582,7 +573,7 @@ def synthesize(force, sample_rate, green, response=None, output="VEL", network="
         if c in given:
             spectrum[i] = scipy.fft.rfft(x[i], n=n_in)[:n_bins] / fs  # N s
     f = np.arange(n_bins) * (sr / n_out)
-    gain = _antialias(f, sr)
+    gain = antialias_gain(f, sr)
     if output == "COUNTS":
         resp = _response.instrument_response(response)
         _check_stage_rates(resp, sr)
@@ -753,9 +744,9 @@ def ground_psd(f, force_psd, green, response=None, output="VEL", *, motion="Z"):
         Frequencies (Hz), >= 0.
     force_psd : array_like, shape (n_f,) or (3, n_f)
         One-sided force PSD (N^2/Hz), normalised as
-        :func:`basalseis.spectra.psd`: of ``force_y`` alone, or of
+        :func:`basalseis.analysis.spectra.psd`: of ``force_y`` alone, or of
         ``force_x``, ``force_y``, ``force_z``. Scale a plate's PSD to a
-        footprint with :func:`basalseis.upscale.scale_psd` first.
+        footprint with :func:`basalseis.analysis.upscale.scale_psd` first.
     green : basalseis.seismic.green.Green
         Path to the station (m/N).
     response : str, Sensor, obspy Response or Inventory, optional
@@ -771,7 +762,7 @@ def ground_psd(f, force_psd, green, response=None, output="VEL", *, motion="Z"):
         One-sided PSD in m^2/Hz (``"DISP"``), (m/s)^2/Hz (``"VEL"``),
         (m/s^2)^2/Hz (``"ACC"``) or counts^2/Hz (``"COUNTS"``); 0 at 0 Hz. The
         PSD of a trace from :func:`synthesize`, estimated with
-        :func:`basalseis.spectra.psd`, converges to it below 0.8 Nyquist.
+        :func:`basalseis.analysis.spectra.psd`, converges to it below 0.8 Nyquist.
 
     References
     ----------
@@ -951,9 +942,9 @@ def evolving_spectrogram(runs, footprint_area=4.0, *, green=None, response=None,
                          segment_duration=None, component="force_y"):
     """The seed's idealised evolving flow: steady runs at increasing I, stacked in time.
 
-    Each run's spectrogram (:func:`basalseis.spectra.spectrogram`) is
+    Each run's spectrogram (:func:`basalseis.analysis.spectra.spectrogram`) is
     scaled from its plate to ``footprint_area`` (seed Eq. P_sc,
-    :func:`basalseis.upscale.scale_psd`), optionally carried to a station with
+    :func:`basalseis.analysis.upscale.scale_psd`), optionally carried to a station with
     :func:`ground_psd`, and the runs are laid end to end in order of
     increasing inertial number. Every column is a steady flow: the "time"
     axis is a sequence of states, not a transient.
@@ -983,14 +974,14 @@ def evolving_spectrogram(runs, footprint_area=4.0, *, green=None, response=None,
         ``output``. ``time`` (s) runs through the runs end to end;
         coordinates ``inertial_number`` and ``run`` (index in ``runs``) along
         it. A run with I < 0.1 violates the uncorrelated-forcing assumption
-        of the scaling; one :class:`~basalseis.upscale.UncorrelatedForcingWarning`
+        of the scaling; one :class:`~basalseis.analysis.upscale.UncorrelatedForcingWarning`
         names them and ``attrs["uncorrelated_forcing_assumption"]`` says so.
 
     References
     ----------
     .. [1] Zrelak, Breard & Dufek, *JGR: Earth Surface*, Fig. SPGRM(c), Eq. (P_sc).
     """
-    from .. import upscale
+    from ..analysis import upscale
 
     if isinstance(runs, xr.Dataset) or not all(isinstance(r, xr.Dataset) for r in runs) or len(runs) == 0:
         raise TypeError("runs must be a non-empty sequence of run xarray Datasets")

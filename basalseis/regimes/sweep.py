@@ -5,9 +5,9 @@
     import basalseis
     cells = [basalseis.scenes.shear_cell(wall_velocity=v, seed=s)
              for v in (0.5, 1.0, 2.0) for s in (0, 1)]
-    runs = basalseis.sweep(cells, "sweeps/cells", duration=0.1, sample_rate=100e3)
+    runs = basalseis.regimes.sweep.sweep(cells, "sweeps/cells", duration=0.1, sample_rate=100e3)
     runs["status"]            # per run: "ran", "resumed", "skipped" or "failed"
-    ds = basalseis.sweep.open_runs("sweeps/cells", combine=True)    # dim "run"
+    ds = basalseis.regimes.sweep.open_runs("sweeps/cells", combine=True)    # dim "run"
 
 or from a sweep file (``data_schemas/sweep.schema.json``, :func:`read_sweep`)::
 
@@ -90,18 +90,19 @@ import json
 import math
 import os
 import re
-import sys
 import time
-import types
 import uuid
 import warnings
 from pathlib import Path
 
 import numpy as np
 
-from . import __version__, schemas
-from .errors import SimulationError
-from .scenes import InclinedChute, ShearCell
+from .. import __version__, schemas
+from ..errors import SimulationError
+from ..scenes.geometry import InclinedChute, ShearCell
+
+__all__ = ["MANIFEST", "PARTIAL", "WORKER_ENV", "FILE_OPTIONS", "SweepError", "run_id", "sweep",
+           "plan", "index", "open_runs", "read_sweep"]
 
 #: File name of the manifest in a store.
 MANIFEST = "sweep.json"
@@ -133,7 +134,7 @@ class SweepError(RuntimeError):
 # --------------------------------------------------------------------------
 def _record_options(options):
     """The simulate options that change the record, defaults filled in (for the id)."""
-    from .simulation import simulate
+    from ..scenes.simulation import simulate
 
     params = inspect.signature(simulate).parameters
     allowed = [k for k in params if k not in _NOT_OPTIONS]
@@ -149,7 +150,7 @@ def _record_options(options):
             record["rheology"] = False
             record.pop("rheology_interval", None)  # not used without rheology
         else:
-            from .rheology import CoarseGraining
+            from ..dem.coarse_grain import CoarseGraining
 
             record["rheology"] = dataclasses.asdict(CoarseGraining.coerce(record["rheology"]))
     return record
@@ -237,7 +238,7 @@ def _check_record(duration, sample_rate):
 
 def _plan(scenes, duration, sample_rate, options):
     """Runs by id: ``{id: (scene, manifest entry)}``, in order, duplicates merged."""
-    from .scenefile import scene_to_dict
+    from ..scenes.scenefile import scene_to_dict
 
     _check_record(duration, sample_rate)
     if isinstance(scenes, (ShearCell, InclinedChute)):
@@ -265,7 +266,7 @@ def _paths(store, rid):
 
 
 def _runup_path(partial):
-    """The run-up's checkpoint beside a partial record (simulate's, see basalseis.simulation)."""
+    """The run-up's checkpoint beside a partial record (simulate's, see basalseis.scenes.simulation)."""
     return Path(os.fspath(partial) + ".runup.npz")
 
 
@@ -369,7 +370,7 @@ def _run_lock(path):
 
 def _record(scene, final, rid, duration, sample_rate, options):
     """The body of :func:`_execute`, under the run's lock."""
-    from .simulation import simulate
+    from ..scenes.simulation import simulate
 
     _, partial, checkpoint = _paths(final.parent, rid)
     runup = _runup_path(partial)
@@ -415,7 +416,7 @@ def _import_distributed():
     try:
         import distributed
     except ImportError as exc:
-        raise ImportError("basalseis.sweep needs dask.distributed: pip install "
+        raise ImportError("basalseis.regimes.sweep needs dask.distributed: pip install "
                           "'basalseis[sweep]' (or pip install 'dask[distributed]')") from exc
     return distributed
 
@@ -749,7 +750,7 @@ def open_runs(store, combine=False):
     """
     import xarray as xr
 
-    from .simulation import _wall_summary
+    from ..scenes.simulation import _wall_summary
 
     table = index(store)
     finished = [str(r) for r, s in zip(table["run"].values, table["status"].values)
@@ -786,7 +787,7 @@ def open_runs(store, combine=False):
 # --------------------------------------------------------------------------
 def _scene_document(item, folder, source):
     """A scenes item or grid base: a path, or a table with optional ``file`` + overrides."""
-    from .scenefile import load_document
+    from ..scenes.scenefile import load_document
 
     if isinstance(item, str):
         file, overrides = item, {}
@@ -878,14 +879,14 @@ def read_sweep(path):
         ``scenes`` (list of scenes, those of ``scenes`` first, then the
         grid's, last key fastest), ``store`` (resolved against the file's
         folder) and the file's other settings, keyword arguments of
-        :func:`sweep`: ``basalseis.sweep(**read_sweep(path))``.
+        :func:`sweep`: ``basalseis.regimes.sweep.sweep(**read_sweep(path))``.
 
     Raises
     ------
     ValueError
         Naming the file and the offending key (or item, or grid point).
     """
-    from .scenefile import scene_from_dict
+    from ..scenes.scenefile import scene_from_dict
 
     path = os.fspath(path)
     document = schemas.read_toml(path, "sweep")
@@ -908,17 +909,3 @@ def read_sweep(path):
     out.update({key: document[key] for key in FILE_OPTIONS if key in document})
     return out
 
-
-class _CallableModule(types.ModuleType):
-    """``basalseis.sweep`` is this module and calls :func:`sweep`.
-
-    ``import basalseis.sweep`` binds the package attribute to the module, so
-    the module itself must be callable for ``basalseis.sweep(scenes, store)``
-    to keep working after any import of it.
-    """
-
-    def __call__(self, *args, **kwargs):
-        return sweep(*args, **kwargs)
-
-
-sys.modules[__name__].__class__ = _CallableModule

@@ -1,9 +1,9 @@
 """The run-up of a scene: set it up, then run it until its flow is stationary.
 
 :func:`prepare` is the entry point; :func:`basalseis.simulate` calls it before it
-records (:mod:`basalseis.simulation`), and it can be called alone::
+records (:mod:`basalseis.scenes.simulation`), and it can be called alone::
 
-    sim, info = basalseis.runup.prepare(scene, progress=True)
+    sim, info = basalseis.scenes.runup.prepare(scene, progress=True)
 
 Steps 1 and 2 of a run (seed: Simulation Setup, Wall Analyses):
 
@@ -80,7 +80,7 @@ Steps 1 and 2 of a run (seed: Simulation Setup, Wall Analyses):
    recording starts anyway (``ds.attrs["steady"] = 0``).
 
 Steps 3-5 (the recording, its checkpoints, the rheology snapshots) are
-:func:`basalseis.simulate`'s (:mod:`basalseis.simulation`).
+:func:`basalseis.simulate`'s (:mod:`basalseis.scenes.simulation`).
 """
 import json
 import math
@@ -92,8 +92,12 @@ import zipfile
 
 import numpy as np
 
-from .scenes import (ShearCell, add_top_plate, build, plate_damping_time, plate_stiffness,
+from .geometry import (ShearCell, add_top_plate, build, plate_damping_time, plate_stiffness,
                      tune_absorber)
+
+__all__ = ["SteadyStateWarning", "STEADY_SUB_BLOCKS", "STEADY_SUB_SAMPLES", "STEADY_SIGMAS",
+           "HEIGHT_TOLERANCE", "RESONANCE_PERIODS", "RESONANCE_SEGMENTS", "modal_mass",
+           "plate_resonance", "RUNUP_CHECKPOINT_INTERVAL", "prepare"]
 
 
 class SteadyStateWarning(UserWarning):

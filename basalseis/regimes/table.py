@@ -4,7 +4,7 @@ The seed's phase space (Figs. Lambda_I, F_TIME, PHSSPC) maps a flow's inertial
 number I to what its basal force looks like. This module turns a set of steady
 runs (a sweep store, or run Datasets) into that map as a Dataset, ships one
 with the package, and gives the table's metrics as smooth functions of I,
-which :mod:`basalseis.inverse` inverts.
+which :mod:`basalseis.regimes.inverse` inverts.
 
 Layout (``data_schemas/regime_table.schema.json``), dims ``run`` and
 ``frequency``:
@@ -35,7 +35,7 @@ Layout (``data_schemas/regime_table.schema.json``), dims ``run`` and
   any band are sums over these bins (:func:`band_metrics`), so they can be
   recomputed for a seismometer's band without the runs.
 
-Where I comes from, in order: :func:`basalseis.rheology` of the run's
+Where I comes from, in order: :func:`basalseis.analysis.rheology` of the run's
 coarse-graining snapshots (a run simulated with ``rheology=True``); the run's
 ``attrs["inertial_number"]``; for a shear cell, the global shear rate,
 ``I = (V / H) d / sqrt(P / rho_s)`` with ``H = height * d`` (the nominal bed
@@ -66,7 +66,8 @@ from importlib import resources
 import numpy as np
 import xarray as xr
 
-from . import __version__, schemas, spectra
+from .. import __version__, schemas
+from ..analysis import spectra
 
 __all__ = ["REGIMES", "REGIME_BOUNDARIES", "BINS_PER_DECADE", "VARIABLES", "SCENES", "FLUID_TOLERANCE",
            "regime_of", "scene_rows",
@@ -200,7 +201,7 @@ def _rheology(ds, blocks, rid):
     """(values, stderrs, source) of I, Phi, mu, Theta for one run."""
     nan = {key: math.nan for key in _RHEOLOGY}
     if "cg_density" in ds:
-        from .rheology import rheology
+        from ..analysis.rheology import rheology
 
         rh = rheology(ds, blocks=blocks)
         values = {key: float(rh[src]) for key, src in _RHEOLOGY.items()}
@@ -350,7 +351,7 @@ def build_table(runs, *, component="force_y", bins_per_decade=BINS_PER_DECADE, i
     Parameters
     ----------
     runs : str, path, mapping or sequence
-        A sweep store (its finished runs, :func:`basalseis.sweep.open_runs`),
+        A sweep store (its finished runs, :func:`basalseis.regimes.sweep.open_runs`),
         a mapping run id -> run Dataset, or a sequence of run Datasets or
         netCDF paths (:func:`basalseis.simulate` records).
     component : str
@@ -366,7 +367,7 @@ def build_table(runs, *, component="force_y", bins_per_decade=BINS_PER_DECADE, i
         with its own coarse-grained I; a chute that is stopping or
         accelerating is not); default False drops them all with a warning.
     blocks : int
-        Blocks for the standard errors of :func:`basalseis.rheology`.
+        Blocks for the standard errors of :func:`basalseis.analysis.rheology`.
     source : str, optional
         What the runs are, for the ``source`` attribute; default the store's
         path or "run datasets".
@@ -474,7 +475,7 @@ def validate_table(table):
         Naming the first problem, e.g. ``data_vars: missing key 'psd'``.
     """
     if not isinstance(table, xr.Dataset):
-        raise TypeError(f"table must be an xarray.Dataset (see basalseis.regime_table); got "
+        raise TypeError(f"table must be an xarray.Dataset (see basalseis.regimes.table); got "
                         f"{type(table).__name__}")
     schemas.check(schemas.jsonable(table.to_dict(data=False)), "regime_table", source="regime table")
     return table

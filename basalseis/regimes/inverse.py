@@ -2,7 +2,7 @@
 
 :func:`infer_regime` places observed metrics -- Lambda (seed Eq. Lambda) and the
 mean frequency f_mean (Eq. FMEAN), scaled by the grains' tau_p (Eq. tau_p) --
-on the trends of the regime table (:mod:`basalseis.regime_table`) and returns
+on the trends of the regime table (:mod:`basalseis.regimes.table`) and returns
 the inertial number I that fits, an interval, and the seed's regime.
 :func:`from_trace` does the same for a seismogram: it removes the instrument
 and the path, scales the force back to the table's plate and compares the
@@ -12,7 +12,7 @@ The estimate
 ------------
 Each metric m_k (log10 of Lambda A / d^2, and log10 of f_mean tau_p) is
 modelled as a trend mu_k(log I) with a scatter s_k(log I)
-(:func:`basalseis.regime_table.trend`: local linear regression of the rows
+(:func:`basalseis.regimes.table.trend`: local linear regression of the rows
 and the rms of their leave-one-out residuals). With a flat prior in log I
 over the table's range, the posterior on a grid of log I is
 
@@ -79,8 +79,9 @@ import scipy.signal
 import scipy.stats
 import xarray as xr
 
-from . import regime_table, spectra, upscale
-from .regime_table import REGIME_BOUNDARIES, REGIMES, regime_of
+from ..analysis import spectra, upscale
+from . import table as regime_table
+from .table import REGIME_BOUNDARIES, REGIMES, regime_of
 
 __all__ = ["RegimeEstimate", "infer_regime", "from_trace"]
 
@@ -110,12 +111,12 @@ class RegimeEstimate:
     interval : numpy.ndarray, (..., 2)
         Lower and upper end of the 68 % credible set of I.
     regime : str or numpy.ndarray of str
-        One of :data:`basalseis.regime_table.REGIMES` at the best estimate,
+        One of :data:`basalseis.regimes.table.REGIMES` at the best estimate,
         or "unknown" when ``missing``.
     regime_probability : numpy.ndarray, (..., 4)
         Posterior probability of each regime, in the order of ``REGIMES``.
     outside_table, ambiguous, undecidable, missing : bool or numpy.ndarray
-        Flags; see :mod:`basalseis.inverse`.
+        Flags; see :mod:`basalseis.regimes.inverse`.
     partial : bool or numpy.ndarray
         Flag: a metric that was given is unusable for this observation (NaN
         or <= 0), so the estimate rests on the other one alone (a note says
@@ -303,7 +304,7 @@ def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, 
     fluctuation : float or array_like, optional
         Lambda (dimensionless, seed Eq. Lambda): band power over <F>^2. With
         ``band=None`` it must be the seed's: from
-        :func:`basalseis.spectra.fmin_for_diameter` of ``diameter`` to the
+        :func:`basalseis.analysis.spectra.fmin_for_diameter` of ``diameter`` to the
         Nyquist frequency of a 100 kHz-class plate record.
     mean_frequency : float or array_like, optional
         f_mean (Hz, seed Eq. FMEAN): over all frequencies with ``band=None``,
@@ -317,7 +318,7 @@ def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, 
     band : (float, float), optional
         ``(fmin, fmax)`` (Hz) the metrics were computed over, e.g. a
         seismometer's band. The table's rows are integrated over the same
-        band in f tau_p (:func:`basalseis.regime_table.band_metrics`).
+        band in f tau_p (:func:`basalseis.regimes.table.band_metrics`).
     table : xarray.Dataset, str or path, optional
         The regime table; default the shipped one.
     scene : str
@@ -325,13 +326,13 @@ def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, 
         ``"shear_cell"`` (default: a confined bed sheared under a constant
         normal stress) or ``"inclined_chute"`` (``"chute"``: a free-surface
         flow down a slope). The two do not share one trend
-        (:func:`basalseis.regime_table.scene_rows`); the shipped table's
+        (:func:`basalseis.regimes.table.scene_rows`); the shipped table's
         chute rows span I of about 1e-2 to 3e-2 only, so outside that an
         observation compared with chutes is flagged ``outside_table``.
     fluid : basalseis.Fluid, mapping or (float, float), optional
         The interstitial fluid of the flow (``viscosity`` [Pa s], ``density``
         [kg m-3]): the table's rows of that fluid are compared with
-        (:func:`basalseis.regime_table.scene_rows`, within 5 %); default None,
+        (:func:`basalseis.regimes.table.scene_rows`, within 5 %); default None,
         a dry flow and the dry rows.
     area : float or array_like, optional
         Area (m^2) the observed force was summed over. Lambda of
@@ -350,7 +351,7 @@ def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, 
         table's scatter already holds its rows' own sampling errors over the
         band (their records are short too), so only the excess variance
         max(sigma_obs^2 - sigma_rows^2, 0) is added, sigma_rows^2 the rows'
-        (:func:`basalseis.regime_table.band_metrics`) averaged with the
+        (:func:`basalseis.regimes.table.band_metrics`) averaged with the
         trend's scatter kernel. Default 0: a record at least as long as the
         table's. :func:`from_trace` passes its band metrics' errors.
 
@@ -600,7 +601,7 @@ def from_trace(stream, inventory, green, footprint_area, diameter, band=None, *,
        A_plate = ``attrs["plate_grains"] * diameter^2`` the table's plate for
        these grains (forces uncorrelated in space, seed Eq. P_sc; where the
        estimate is I < 0.1 an
-       :class:`~basalseis.upscale.UncorrelatedForcingWarning` says that this
+       :class:`~basalseis.analysis.upscale.UncorrelatedForcingWarning` says that this
        is an approximation).
     3. Average it in the table's log bins and form f_mean over ``band`` and,
        with ``normal_stress``, Lambda over ``band`` (the mean force is
@@ -608,7 +609,7 @@ def from_trace(stream, inventory, green, footprint_area, diameter, band=None, *,
     4. :func:`infer_regime` against the table's metrics over the same band,
        with the metrics' own sampling errors (a short record over a narrow
        band holds few independent spectral estimates;
-       :func:`basalseis.regime_table.band_metrics`) as ``uncertainty``.
+       :func:`basalseis.regimes.table.band_metrics`) as ``uncertainty``.
 
     Parameters
     ----------
@@ -667,8 +668,8 @@ def from_trace(stream, inventory, green, footprint_area, diameter, band=None, *,
     TypeError
         ``green`` without a ``transfer(frequency, motion)`` method.
     """
-    from .seismic import response as _resp
-    from .seismic.synthesis import _check_green
+    from ..seismic import response as _resp
+    from ..seismic.synthesis import _check_green
 
     trace = _vertical(stream)
     resp = _response(trace, inventory)

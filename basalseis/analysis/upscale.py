@@ -409,7 +409,7 @@ def field_force(ds, footprint_area, seed=0, *, duration=None, method="auto", com
             "n_realisations": int(used),
             "uncorrelated_forcing_assumption": status,
             "history": (
-                f"basalseis.upscale.field_force(method={method!r}, seed={seed!r}): mean x {ratio:g}, "
+                f"basalseis.analysis.upscale.field_force(method={method!r}, seed={seed!r}): mean x {ratio:g}, "
                 f"fluctuation PSD x {ratio:g} (Eq. P_sc of Zrelak, Breard & Dufek)"
             ),
         },
@@ -558,7 +558,7 @@ def plate_size_effect(ds, *, component="force_y", block_shapes=None, fmin=spectr
             "sample_rate": fs,
             "plate_area": a0,
             "uncorrelated_forcing_assumption": status,
-            "history": "basalseis.upscale.plate_size_effect: force_tiles summed over blocks; f_mean per Eq. FMEAN",
+            "history": "basalseis.analysis.upscale.plate_size_effect: force_tiles summed over blocks; f_mean per Eq. FMEAN",
         },
     )
 
@@ -850,7 +850,7 @@ def tile_coherence(ds, component="force_y", segment_duration=None, *, overlap=0.
             "tile_length_x": px,
             "tile_length_z": pz,
             "tile_area": px * pz,
-            "history": (f"basalseis.upscale.tile_coherence: scipy.signal.csd of force_tiles ({letter}), "
+            "history": (f"basalseis.analysis.upscale.tile_coherence: scipy.signal.csd of force_tiles ({letter}), "
                         f"{nx} x {nz} tiles, {'minimum-image' if periodic else 'open'} separations, "
                         f"{n_segments} segments of {nperseg / fs:g} s in {nb} blocks"),
         },
@@ -1042,7 +1042,7 @@ def fit_coherence(coherence, *, bins_per_decade=2, fmin=None, fmax=None, isotrop
             v = out[f"correlation_length_{axis}"]
             out[f"correlation_length_{axis}_diameters"] = (
                 "frequency", v.values / d, {"units": "1", "long_name": f"{v.attrs['long_name']} in grain diameters"})
-    out.attrs["history"] = (f"basalseis.upscale.fit_coherence: rho = c + a exp(-|dx|/l_x - |dz|/l_z) "
+    out.attrs["history"] = (f"basalseis.analysis.upscale.fit_coherence: rho = c + a exp(-|dx|/l_x - |dz|/l_z) "
                             f"({'with periodic images' if periodic else 'open plate'}), weighted least squares "
                             f"in {bins_per_decade} bands per decade")
     return out
@@ -1242,7 +1242,7 @@ def footprint_psd(coherence, footprint_area, *, method="coherence", model=None, 
             "lid": int(bool(lid)),
             "measured": int(bool(measured)),
             "periodic": int(bool(periodic)),
-            "history": (f"basalseis.upscale.footprint_psd(method={method!r}, lid={bool(lid)}, "
+            "history": (f"basalseis.analysis.upscale.footprint_psd(method={method!r}, lid={bool(lid)}, "
                         f"measured={bool(measured)}): {fx:.4g} x {fz:.4g} tiles of {tile_area:.3g} m^2"),
         },
     )

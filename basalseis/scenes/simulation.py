@@ -8,7 +8,7 @@
 Steps (seed: Simulation Setup, Wall Analyses):
 
 1. **Preparation** and 2. **steady state first** are the run-up,
-   :func:`basalseis.runup.prepare` (module :mod:`basalseis.runup`, which
+   :func:`basalseis.scenes.runup.prepare` (module :mod:`basalseis.scenes.runup`, which
    documents the stationarity test and the attributes it leaves on the
    dataset: ``steady``, ``steady_blocks``, ``steady_*``).  After
    ``max_blocks`` blocks without passing, a ``SteadyStateWarning`` naming
@@ -32,17 +32,17 @@ Steps (seed: Simulation Setup, Wall Analyses):
    record, bit for bit on the same thread count, as an uninterrupted run.
    Steps 1-2 have their own checkpoint (``out + ".runup.npz"``, written
    after the set-up and then at a sub-block's end at most every
-   ``basalseis.runup.RUNUP_CHECKPOINT_INTERVAL`` = 60 s of wall-clock time;
-   see :func:`basalseis.runup.prepare`), so a run killed during its run-up resumes there, to
+   ``basalseis.scenes.runup.RUNUP_CHECKPOINT_INTERVAL`` = 60 s of wall-clock time;
+   see :func:`basalseis.scenes.runup.prepare`), so a run killed during its run-up resumes there, to
    the same bits, and loses at most a minute and a tenth of a block once
    the set-up is done.
 5. **Rheology, on request.** With ``rheology=True`` (or coarse-graining
    settings), the recording stops every ``rheology_interval`` at a sample
-   instant and :func:`basalseis.rheology.snapshot` coarse-grains the state
+   instant and :func:`basalseis.dem.coarse_grain.snapshot` coarse-grains the state
    there; the profiles (``cg_*`` variables, dims ``cg_time``, ``y``) go into
    the dataset and the netCDF file with the samples.  Listing contacts and
    coarse-graining change nothing in the system, so the force record is the
-   same, bit for bit, with and without it.  :func:`basalseis.rheology`
+   same, bit for bit, with and without it.  :func:`basalseis.analysis.rheology`
    turns the snapshots into time-averaged profiles and bed averages.
 """
 import math
@@ -52,9 +52,9 @@ import os
 import numpy as np
 import xarray as xr
 
-from . import __version__
-from .errors import ResumeError
-from .scenes import InclinedChute, ShearCell
+from .. import __version__
+from ..errors import ResumeError
+from .geometry import InclinedChute, ShearCell
 from .runup import SteadyStateWarning, _progress, _rebuild, modal_mass, plate_resonance, prepare
 
 # The run-up's public names are also this module's, as they were before it had its own.
@@ -179,13 +179,13 @@ def _fluid_attrs(scene, sim):
            "fluid_cell_size": fluid.cell_size * scene.diameter,
            "fluid_time_step": nsub * sim.dt, "fluid_substeps": int(nsub),
            "fluid_model": "y-resolved, x-z averaged two-fluid model; Gidaspow drag "
-                          "(Ergun / Wen-Yu, Schiller-Naumann C_D); basalseis.fluid"}
+                          "(Ergun / Wen-Yu, Schiller-Naumann C_D); basalseis.dem.fluid"}
     numbers = fluid.dimensionless_numbers(scene.shear_rate, scene.pressure, scene.diameter,
                                           scene.material.density)
     for key in ("stokes_number", "viscous_number", "modified_inertial_number"):
         out[f"global_{key}"] = float(numbers[key])
     # N_Bag with the seed's Phi ~ 0.6 of the packed bed (Phi / (1 - Phi) St);
-    # basalseis.rheology gives it with the bed's measured Phi
+    # basalseis.analysis.rheology gives it with the bed's measured Phi
     out["global_bagnold_number"] = float(0.6 / 0.4 * numbers["stokes_number"])
     out["global_bagnold_solid_fraction"] = 0.6
     return out
@@ -226,7 +226,7 @@ def _open_netcdf(path, tiles, attrs, resume, cg=None):
 
 def _define_snapshots(nc, y, settings):
     """netCDF dimensions and variables of the coarse-graining snapshots."""
-    from .rheology import SNAPSHOT_VARIABLES, snapshot_coords
+    from ..dem.coarse_grain import SNAPSHOT_VARIABLES, snapshot_coords
 
     nc.createDimension("cg_time", None)
     for name, (dim, values, var_attrs) in snapshot_coords(y, settings).items():
@@ -250,7 +250,7 @@ def _define_snapshots(nc, y, settings):
 
 def _append_snapshots(nc, snaps):
     """Write snapshots ``(index, time, snapshot dict)`` at their indices."""
-    from .rheology import SNAPSHOT_VARIABLES
+    from ..dem.coarse_grain import SNAPSHOT_VARIABLES
 
     for index, time, snap in snaps:
         nc["cg_time"][index] = time
@@ -266,7 +266,7 @@ def _record_with_snapshots(sim, k, n_per, done, every, settings, sample_rate):
     sample, where the step is never fused with the next one, so the pieces
     give the same bits as one call.
     """
-    from .rheology import snapshot
+    from ..dem.coarse_grain import snapshot
 
     pieces, snaps = [], []
     pos, end = done, done + k
@@ -347,7 +347,7 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
         Simulated time per appended chunk and checkpoint [s]; default
         ``min(duration, max(duration / 20, 1000 / sample_rate))``.
     steady_tolerance : float
-        Relative floor of the stationarity test (:mod:`basalseis.runup`, step 2): two
+        Relative floor of the stationarity test (:mod:`basalseis.scenes.runup`, step 2): two
         consecutive blocks agree when each monitored quantity changes by at
         most the larger of this fraction of its scale and 2.5 standard
         errors of the change, and the height (chute: velocity) shows no
@@ -367,10 +367,10 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
         balance, at I = 0.14) and reaches I = 0.31 after 60
         (``tests/test_rheology.py``, the mu(I) sweep).  Set it for fast flows
         (I >~ 0.1), whose bulk momentum grows for tens of strain units.
-    rheology : bool, dict or basalseis.rheology.CoarseGraining
+    rheology : bool, dict or basalseis.analysis.rheology.CoarseGraining
         Coarse-grain the flow during the recording (module doc, step 5):
         ``True`` with the default settings, or the settings (a dict of
-        :class:`~basalseis.rheology.CoarseGraining` arguments).  Default
+        :class:`~basalseis.analysis.rheology.CoarseGraining` arguments).  Default
         False: nothing is computed.
     rheology_interval : float, optional
         Time between coarse-graining snapshots [s], rounded to a whole number
@@ -396,7 +396,7 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
         ``fluid_y``).
         With ``rheology``, also the snapshots ``cg_*`` (dims ``cg_time``,
         ``y``, ``component``, ``component_j``, ``force_bin``) and the
-        settings as ``cg_*`` attributes, for :func:`basalseis.rheology`.
+        settings as ``cg_*`` attributes, for :func:`basalseis.analysis.rheology`.
     """
     if not isinstance(scene, (ShearCell, InclinedChute)):
         raise TypeError(f"scene must be a ShearCell or InclinedChute, got {type(scene).__name__}")
@@ -428,7 +428,7 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
     runup = None if out is None else os.fspath(out) + ".runup.npz"
     cg = None
     if rheology is not False and rheology is not None:
-        from .rheology import CoarseGraining
+        from ..dem.coarse_grain import CoarseGraining
 
         cg = CoarseGraining.coerce(rheology)
         if rheology_interval is None:
@@ -467,7 +467,7 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
     attrs = _attrs(scene, sim, info, sample_rate, n_per, sampling)
     layout = None
     if cg is not None:
-        from .rheology import grid
+        from ..dem.coarse_grain import grid
 
         attrs.update(cg.to_attrs())
         attrs["cg_interval"] = every / sample_rate
@@ -523,7 +523,7 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
         times = (1 + np.arange(n_samples)) / sample_rate
         ds = _dataset(chunks, times, attrs, scene.tiles)
         if cg is not None:
-            from .rheology import snapshots_dataset
+            from ..dem.coarse_grain import snapshots_dataset
 
             cg_ds = snapshots_dataset([s for _, _, s in snaps], [t for _, t, _ in snaps], cg)
             ds = xr.merge([ds, cg_ds], combine_attrs="override")

@@ -42,9 +42,12 @@ from pathlib import Path
 
 import numpy as np
 
-from . import schemas
-from .dem.material import Material
-from .scenes import InclinedChute, ShearCell, inclined_chute, shear_cell
+from .. import schemas
+from ..dem.material import Material
+from .geometry import InclinedChute, ShearCell, inclined_chute, shear_cell
+
+__all__ = ["FACTORIES", "DEFAULT_DENSITY", "RUN_KEYS", "load_document", "scene_from_dict",
+           "read_run", "read_scene", "check_run", "scene_to_dict", "write_scene", "dumps"]
 
 #: Scene constructors by ``kind``.
 FACTORIES = {"shear_cell": shear_cell, "inclined_chute": inclined_chute}
@@ -98,7 +101,7 @@ def scene_from_dict(document, source=None):
             fields.setdefault("density", DEFAULT_DENSITY)
             params["material"] = Material(**fields)
         if "fluid" in params:
-            from .fluid import Fluid
+            from ..dem.fluid import Fluid
 
             params["fluid"] = Fluid(**params["fluid"])
         return factory(**params)
@@ -224,7 +227,7 @@ def write_scene(scene, path, run=None):
     schemas.check(schemas.jsonable(document), "scene", source="write_scene")
     text = dumps(document, schemas.load("scene"),
                  header="basalseis scene file: sizes in particle diameters, everything else "
-                        "in SI units\n(read with basalseis.scenefile.read_scene or `basalseis "
+                        "in SI units\n(read with basalseis.scenes.scenefile.read_scene or `basalseis "
                         "run FILE`)")
     path = Path(path)
     path.write_text(text, encoding="utf-8")

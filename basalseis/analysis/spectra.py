@@ -1279,7 +1279,7 @@ def spectrogram(force, sample_rate=None, *, segment_duration=None, overlap=0.5, 
             "sample_rate": fs,
             "segment_duration": nperseg / fs,
             "overlap": noverlap / nperseg,
-            "history": "basalseis.spectra.spectrogram: one-sided Welch-normalised segment periodograms",
+            "history": "basalseis.analysis.spectra.spectrogram: one-sided Welch-normalised segment periodograms",
         },
     )
 
@@ -1427,7 +1427,7 @@ def record_error(force, sample_rate=None, durations=None, *, fmin=REFERENCE_FMIN
     attrs = {name: float(full[j]) for j, name in enumerate(_METRICS)}
     attrs.update(record_duration=total, fmin=float(fmin), fmax=float(fs / 2 if fmax is None else fmax),
                  sample_rate=fs,
-                 history="basalseis.spectra.record_error: independent non-overlapping segments")
+                 history="basalseis.analysis.spectra.record_error: independent non-overlapping segments")
     return xr.Dataset(data, coords={"duration": ("duration", durations, {"units": "s",
                                                                             "long_name": "record duration"})},
                       attrs=attrs)

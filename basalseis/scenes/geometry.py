@@ -25,7 +25,12 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .dem.material import Material
+from ..dem.material import Material
+
+__all__ = ["Scene", "ShearCell", "InclinedChute", "shear_cell", "inclined_chute",
+           "SmallDomainWarning", "SEED_SIZE", "MIN_SIZE", "MIN_CELL_HEIGHT", "MIN_CHUTE_HEIGHT",
+           "build", "add_top_plate", "plate_stiffness", "plate_damping_time", "tune_absorber",
+           "surface_roughness", "DAMPING_PERIODS"]
 
 #: The seed's domain size (diameters): 40 d x 40 d in x and z.
 SEED_SIZE = (40, 40)
@@ -151,7 +156,7 @@ class ShearCell(Scene):
     def __post_init__(self):
         self._check_common("shear cell", MIN_CELL_HEIGHT)
         if self.fluid is not None:
-            from .fluid import Fluid
+            from ..dem.fluid import Fluid
 
             if isinstance(self.fluid, dict):
                 object.__setattr__(self, "fluid", Fluid(**self.fluid))
@@ -226,10 +231,10 @@ def shear_cell(diameter=0.005, wall_velocity=1.0, pressure=2000.0, size=SEED_SIZ
         Submerge the cell (seed: water, 8.9e-4 Pa s, and a 1e-2 Pa s liquid,
         both 1000 kg m^-3).  The bed is packed dry, then the box is flooded
         (fluid at rest, hydrostatic) before the top plate is pressed; see
-        :mod:`basalseis.fluid` for the coupling.  The confining ``pressure``
+        :mod:`basalseis.dem.fluid` for the coupling.  The confining ``pressure``
         is an effective (grain) stress: fluid forces on the plate grains are
         not applied to the plate.  A fluid at least as dense as the grains
-        warns (:class:`basalseis.fluid.FloatingBedWarning`).
+        warns (:class:`basalseis.dem.fluid.FloatingBedWarning`).
     **options
         ``plate_relief`` [diameters], 0 to 1, default 0.8: height spread of
         the plates' grains (RMS roughness 0.60 d, the seed's S_a ~ 0.6 d).
@@ -248,8 +253,8 @@ def shear_cell(diameter=0.005, wall_velocity=1.0, pressure=2000.0, size=SEED_SIZ
         ``plate_absorber`` (mass ratio mu, 0 to 1), default 0, none: a tuned
         mass damper on the top plate (:mod:`basalseis.dem.plates`), tuned
         after the first shear block to the measured ringing
-        (:func:`basalseis.runup.plate_resonance`, :func:`tune_absorber`,
-        mu times :func:`basalseis.runup.modal_mass`).  It carries no static
+        (:func:`basalseis.scenes.runup.plate_resonance`, :func:`tune_absorber`,
+        mu times :func:`basalseis.scenes.runup.modal_mass`).  It carries no static
         load and lowers the resonance without removing it: the mode is the
         bed's own.  The shipped regime table is built on the free plate, so
         do not read runs with either plate option against it.  The mode:
@@ -304,7 +309,7 @@ def inclined_chute(diameter=0.005, angle=25.0, size=SEED_SIZE, height=20, materi
 # Building the DEM system of a scene
 # --------------------------------------------------------------------------
 def _plate_layer(scene, rng, y_mean, mirror=False):
-    from .dem.packing import bumpy_plate
+    from ..dem.packing import bumpy_plate
 
     d = scene.diameter
     lx, lz = scene.size[0] * d, scene.size[1] * d
@@ -350,8 +355,8 @@ def build(scene):
         ``plate`` (indices of the force plate), ``top`` (indices of the top
         plate, shear cell only), ``grains`` (indices of the flowing grains).
     """
-    from .dem.packing import loose_lattice
-    from .dem.system import System
+    from ..dem.packing import loose_lattice
+    from ..dem.system import System
 
     rng = np.random.default_rng(scene.seed)
     d = scene.diameter
@@ -405,7 +410,7 @@ def plate_stiffness(scene):
 
     ``kn (Lx Lz / d^2) / (H / d)``: Lx Lz/d^2 columns of H/d contacts in
     series.  Used to scale the top plate's damper (``plate_damping``) and as
-    the first estimate of its resonance (:func:`basalseis.runup.plate_resonance`).
+    the first estimate of its resonance (:func:`basalseis.scenes.runup.plate_resonance`).
     It overestimates the real stiffness (a bed under 2 kPa has fewer load
     paths than that): the 8 d x 8 d x 10 d cell rings at about 1 kHz, not
     the 2.7 kHz this gives with a third of the bed's mass on the plate.
@@ -451,11 +456,11 @@ def tune_absorber(plate_mass, frequency, mass_ratio=0.2):
     Parameters
     ----------
     plate_mass : float
-        Modal mass M of the primary [kg], > 0: :func:`basalseis.runup.modal_mass`,
+        Modal mass M of the primary [kg], > 0: :func:`basalseis.scenes.runup.modal_mass`,
         the top plate plus a third of the bed.
     frequency : float
         Natural frequency f_p of the plate's mode [Hz], > 0 (measured by
-        :func:`basalseis.runup.plate_resonance`).
+        :func:`basalseis.scenes.runup.plate_resonance`).
     mass_ratio : float
         mu = m_a / M, > 0 (default 0.2).
 
