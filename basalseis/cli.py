@@ -118,7 +118,7 @@ def _demo(args):
     print(f"    plate: <F_y> = {float(ds['force_y'].mean()):.4g} N on {ds.attrs['plate_area']:.3g} m^2 "
           f"(P A = {cell.pressure * ds.attrs['plate_area']:.4g} N), mu_w = {ds.attrs['mu_w']:.3g}")
     print(f"    coarse-grained bed: I = {i_cg:.3g} +- {i_err:.2g}, Phi = {float(rh['bed_solid_fraction']):.3f}, "
-          f"mu = {float(rh['friction']):.3g}, Theta = {float(rh['dimensionless_temperature']):.3g} "
+          f"mu = {float(rh['effective_friction']):.3g}, Theta = {float(rh['dimensionless_temperature']):.3g} "
           f"({rh.attrs['n_snapshots']} snapshots), regime {regime_table.regime_of(i_cg)}")
     ds.to_netcdf(out / "run.nc")
     wrote("force record", out / "run.nc")
@@ -174,7 +174,7 @@ def _demo(args):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UncorrelatedForcingWarning)  # from_trace's notes say it
         plate = infer_regime(fluctuation=lam, mean_frequency=fmean, diameter=d, kn=mat.kn,
-                             density=mat.density, area=ds.attrs["plate_area"], table=table)
+                             density=mat.density, footprint_area=ds.attrs["plate_area"], table=table)
         _demo_estimate("from the plate's Lambda and f_mean", plate)
         # the mean basal normal stress a field user would give (rho g h cos(slope)): here the
         # confining pressure plus the bed's weight per area, i.e. the plate's mean load per area

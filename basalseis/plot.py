@@ -23,13 +23,10 @@ from collections.abc import Mapping
 import numpy as np
 import xarray as xr
 
-from .analysis import spectra
+from .analysis import records, spectra
+from .regimes.table import REGIME_BOUNDARIES
 
 __all__ = ["REGIME_BOUNDARIES", "psd", "phase_space", "spectrogram"]
-
-#: Inertial numbers separating the seed's four regimes: quasi-static,
-#: intermediate, transitional and collisional.
-REGIME_BOUNDARIES = (1e-3, 1e-2, 1e-1)
 
 
 def _as_run(run, component):
@@ -38,7 +35,7 @@ def _as_run(run, component):
         return run
     if not isinstance(run, Mapping):
         raise TypeError(f"runs must hold xarray Datasets or dicts; got {type(run).__name__}")
-    name = spectra._component_name(component)
+    name = records.component_name(component)
     attrs = dict(run.get("attrs", {}))
     data = {}
     for key, value in run.items():
@@ -112,7 +109,7 @@ def psd(runs, *, component="force_y", method="welch", ax=None, figsize=(6.0, 4.5
         f, p = spectra.psd(ds, method=method, component=component, **psd_options)
         ax.loglog(f[1:], p[1:], color=colours[i], lw=1.0, label=_label(ds, i))
     ax.set_xlabel("Frequency [Hz]")
-    ax.set_ylabel(f"Power spectral density of {spectra._component_name(component)} [{spectra.PSD_UNITS}]")
+    ax.set_ylabel(f"Power spectral density of {records.component_name(component)} [{spectra.PSD_UNITS}]")
     if runs:
         ax.legend(fontsize="small")
     return fig
@@ -435,7 +432,7 @@ __all__ += ["rheology"]
 
 #: Panels of :func:`rheology`: (variable, axis label, log y axis, seed figure).
 RHEOLOGY_PANELS = (
-    ("friction", "Effective friction \u03bc [1]", False, "RHEO a"),
+    ("effective_friction", "Effective friction \u03bc [1]", False, "RHEO a"),
     ("bed_solid_fraction", "Solid fraction \u03a6 [1]", False, "RHEO b"),
     ("wall_friction_over_temperature", "\u03bc_w / \u0398_w [1]", True, "WALL_mu b"),
     ("dimensionless_temperature", "Dimensionless temperature \u0398 [1]", True, "THETA a"),
@@ -447,14 +444,17 @@ RHEOLOGY_PANELS = (
 def _rheology_summary(run):
     """Scalars of one run for :func:`rheology`: a rheology Dataset, a run or a dict."""
     if isinstance(run, xr.Dataset):
-        if "friction" not in run:
+        if "effective_friction" not in run and "friction" in run:  # a result saved by an older release
+            run = run.rename({"friction": "effective_friction"})
+        if "effective_friction" not in run:
             from .analysis.rheology import rheology as coarse_grain
 
             run = coarse_grain(run)
         return {k: float(run[k]) for k in run.data_vars if run[k].ndim == 0} | \
             {"label": run.attrs.get("label")}
     if isinstance(run, Mapping):
-        return {k: (v if k == "label" else float(v)) for k, v in run.items()}
+        names = {"friction": "effective_friction"} if "effective_friction" not in run else {}
+        return {names.get(k, k): (v if k == "label" else float(v)) for k, v in run.items()}
     raise TypeError(f"runs must hold xarray Datasets or dicts; got {type(run).__name__}")
 
 

@@ -187,7 +187,7 @@ def holdout(rows):
             est = basalseis.infer_regime(fluctuation=float(r["fluctuation"]),
                                          mean_frequency=float(r["mean_frequency"]),
                                          diameter=float(r["diameter"]), kn=float(r["kn"]),
-                                         density=float(r["density"]), area=float(r["plate_area"]))
+                                         density=float(r["density"]), footprint_area=float(r["plate_area"]))
         measured = float(r["inertial_number"])
         flags = [n for n in ("outside_table", "ambiguous", "undecidable") if getattr(est, n)]
         out.append({**r, "inferred": float(est.inertial_number), "ratio": float(est.inertial_number) / measured,

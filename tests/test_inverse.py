@@ -265,13 +265,22 @@ def test_bad_input_is_a_clear_error(table, kwargs, error, match):
 
 def test_area_scaling_of_lambda(table):
     """Lambda of uncorrelated forcing falls as 1/area: four times the plate gives Lambda / 4,
-    which with area= says the same I."""
+    which with footprint_area= says the same I; the old keyword area= still works, with a
+    DeprecationWarning."""
     lam, fmean = seed_metrics(run(3e-3, 7))
     plate = (8 * 0.005) ** 2
     one = basalseis.infer_regime(lam, diameter=0.005, table=table)
-    four = basalseis.infer_regime(lam / 4, diameter=0.005, area=4 * plate, table=table)
+    four = basalseis.infer_regime(lam / 4, diameter=0.005, footprint_area=4 * plate, table=table)
     assert four.inertial_number == pytest.approx(one.inertial_number, rel=1e-12)
     assert four.fluctuation == pytest.approx(lam, rel=1e-12)  # reported on the table's plate
+    from basalseis import _deprecation
+
+    _deprecation._warned.clear()
+    with pytest.warns(DeprecationWarning, match="'area' is now called 'footprint_area'"):
+        old = basalseis.infer_regime(lam / 4, diameter=0.005, area=4 * plate, table=table)
+    assert old.inertial_number == four.inertial_number
+    with pytest.raises(TypeError, match="got both 'area' and 'footprint_area'"):
+        basalseis.infer_regime(lam, diameter=0.005, area=plate, footprint_area=plate, table=table)
 
 
 # --------------------------------------------------------------------------
@@ -486,7 +495,7 @@ def test_shipped_table_round_trip_on_new_dem_runs(velocity):
     truth = regime_table.regime_of(true_i)
     plate = basalseis.infer_regime(fluctuation=spectra.fluctuation(ds, fmin=spectra.fmin_for_diameter(0.005)),
                                    mean_frequency=spectra.mean_frequency(ds), diameter=0.005,
-                                   area=ds.attrs["plate_area"], table=tab)
+                                   footprint_area=ds.attrs["plate_area"], table=tab)
     assert not (plate.undecidable or plate.outside_table), str(plate)
     assert plate.regime == truth and factor(plate.inertial_number, true_i) < 2.0, (str(plate), true_i)
     ds.attrs["inertial_number"] = true_i

@@ -63,7 +63,7 @@ def test_names_the_old_rheology_module_held_are_still_there():
         assert old.snapshot is coarse_grain.snapshot and old.grid is coarse_grain.grid
         assert old.kernel_weight is coarse_grain.kernel_weight
         from basalseis.fluid import Fluid, dimensionless_numbers
-        from basalseis.scenes import _number, shear_cell
+        from basalseis.scenes import CHUTE_FLUID_MESSAGE, build, shear_cell
         print("ok")
     """)
     assert out.strip() == "ok"
@@ -153,3 +153,30 @@ def test_the_cycle_check_sees_a_lazy_import():
     _, edges = _module_imports()
     assert "basalseis.dem.fluid" in edges["basalseis.dem.system"]
     assert "basalseis.dem.fluid_kernels" in edges["basalseis.dem.engine"]
+
+
+def test_old_constant_and_argument_names_warn_and_still_work():
+    from basalseis import _deprecation
+    from basalseis.seismic import synthesis
+
+    _deprecation._warned.clear()
+    with pytest.warns(DeprecationWarning, match="'PSD_UNITS' is now called 'GROUND_PSD_UNITS'"):
+        assert synthesis.PSD_UNITS is synthesis.GROUND_PSD_UNITS
+    from basalseis import plot
+    from basalseis.regimes import table
+
+    assert plot.REGIME_BOUNDARIES is table.REGIME_BOUNDARIES  # one definition
+
+
+def test_renamed_keywords_go_through_once_with_a_warning():
+    from basalseis._deprecation import renamed
+
+    @renamed(old="new")
+    def f(*, new=1):
+        return new
+
+    with pytest.warns(DeprecationWarning, match="'old' is now called 'new'"):
+        assert f(old=5) == 5
+    assert f(new=6) == 6
+    with pytest.raises(TypeError, match="got both 'old' and 'new'"):
+        f(old=1, new=2)

@@ -401,7 +401,7 @@ def test_rheology_of_a_running_system(bed):
     assert out.attrs["n_snapshots"] == 1
     assert 0.5 < float(out["bed_solid_fraction"]) < 0.66
     assert float(out["bed_coordination_number"]) > 1.0
-    assert np.isnan(float(out["friction_stderr"]))
+    assert np.isnan(float(out["effective_friction_stderr"]))
     for name, (units, long_name) in rh.RESULT_VARIABLES.items():
         if name in out:
             assert out[name].attrs["units"] == units and out[name].attrs["long_name"]
@@ -446,7 +446,7 @@ def test_cell_record_with_snapshots_is_well_formed(cell_run):
     assert np.all(np.isfinite(ds["cg_contact_stress"].values))
     # the file and the dataset give the same rheology
     a, b = basalseis.analysis.rheology.rheology(ds), basalseis.analysis.rheology.rheology(out)
-    for name in ("friction", "inertial_number", "bed_solid_fraction"):
+    for name in ("effective_friction", "inertial_number", "bed_solid_fraction"):
         assert float(a[name]) == float(b[name])
 
 
@@ -486,11 +486,13 @@ def test_cell_rheology_is_physical(cell_run):
     cell, ds, _ = cell_run
     out = basalseis.analysis.rheology.rheology(ds)
     assert 0.02 < float(out["inertial_number"]) < 0.2
-    assert 0.25 < float(out["friction"]) < 0.6
+    assert 0.25 < float(out["effective_friction"]) < 0.6
+    assert float(out["friction"]) == float(out["effective_friction"])  # the old name, for one release
+    assert out["friction"].attrs["deprecated"] == "use effective_friction"
     assert 0.5 < float(out["bed_solid_fraction"]) < 0.64
     assert 1e-4 < float(out["dimensionless_temperature"]) < 0.1
     assert 0.0 < float(out["wall_friction"]) < cell.material.friction
-    for name in ("friction", "inertial_number", "dimensionless_temperature", "wall_friction"):
+    for name in ("effective_friction", "inertial_number", "dimensionless_temperature", "wall_friction"):
         err = float(out[f"{name}_stderr"])
         assert np.isfinite(err) and 0 < err < 0.2 * abs(float(out[name]))
     pdf = out["contact_force_pdf"].values
@@ -628,8 +630,8 @@ def test_mu_of_I_sweep(monkeypatch):
                    plate_normal=float(ds["force_y"].mean()) / area)
         rows.append(row)
         print(f"V={velocity:5.2f} I={row['inertial_number']:.4f}+-"
-              f"{row['inertial_number_stderr']:.4f} mu={row['friction']:.4f}+-"
-              f"{row['friction_stderr']:.4f} Phi={row['bed_solid_fraction']:.4f}+-"
+              f"{row['inertial_number_stderr']:.4f} mu={row['effective_friction']:.4f}+-"
+              f"{row['effective_friction_stderr']:.4f} Phi={row['bed_solid_fraction']:.4f}+-"
               f"{row['bed_solid_fraction_stderr']:.4f} Theta={row['dimensionless_temperature']:.4g}"
               f" Tx/Ty={row['temperature_anisotropy']:.3f} Z={row['bed_coordination_number']:.2f}"
               f" ratio={row['kinetic_stress_ratio']:.3g} mu_w={row['wall_friction']:.3f}"
@@ -644,8 +646,8 @@ def check_sweep(rows):
     """The assertions of :func:`test_mu_of_I_sweep` on its rows (one dict per run)."""
     rows.sort(key=lambda r: r["inertial_number"])
     inertial = np.array([r["inertial_number"] for r in rows])
-    mu = np.array([r["friction"] for r in rows])
-    mu_err = np.array([r["friction_stderr"] for r in rows])
+    mu = np.array([r["effective_friction"] for r in rows])
+    mu_err = np.array([r["effective_friction_stderr"] for r in rows])
     phi = np.array([r["bed_solid_fraction"] for r in rows])
     theta = np.array([r["dimensionless_temperature"] for r in rows])
     # every run is steady: the bulk shear stress is the plate's (3 % in the

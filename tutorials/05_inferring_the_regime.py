@@ -121,7 +121,7 @@ def show(label, est):
         print(f"{'':>24}{note}")
 
 
-common = dict(diameter=d, kn=kn, density=rho, area=ds.attrs["plate_area"], table=table)
+common = dict(diameter=d, kn=kn, density=rho, footprint_area=ds.attrs["plate_area"], table=table)
 both = basalseis.infer_regime(fluctuation=lam, mean_frequency=fmean, **common)
 show("Lambda and f_mean", both)
 show("Lambda alone", basalseis.infer_regime(fluctuation=lam, **common))

@@ -186,7 +186,7 @@ def _derive(m, diameter, density, fluid_viscosity, alpha):
         "bed_granular_temperature_y": temps[1],
         "bed_granular_temperature_z": temps[2],
         "bed_coordination_number": m["contacts"] / m["number"],
-        "friction": abs(shear) / pressure,
+        "effective_friction": abs(shear) / pressure,
         "dimensionless_temperature": density * temp / pressure,
         "temperature_anisotropy": temps[0] / temps[1],
         "kinetic_stress_ratio": _deviator_norm(own) / _deviator_norm(stress - kinetic + own),
@@ -281,7 +281,7 @@ RESULT_VARIABLES = {
     "bed_granular_temperature_y": ("m2 s-2", "bed-averaged granular temperature T_y"),
     "bed_granular_temperature_z": ("m2 s-2", "bed-averaged granular temperature T_z"),
     "bed_coordination_number": ("1", "bed-averaged coordination number Z"),
-    "friction": ("1", "effective friction mu = |sigma_xy| / P_s"),
+    "effective_friction": ("1", "effective friction mu = |sigma_xy| / P_s"),
     "dimensionless_temperature": ("1", "dimensionless granular temperature Theta = "
                                        "rho_s T / P_s"),
     "temperature_anisotropy": ("1", "granular temperature anisotropy T_x / T_y"),
@@ -358,6 +358,9 @@ def _reduce(snaps, wall, wall_err, diameter, density, layer, blocks, fluid_visco
     for key, value in values.items():
         variables[key] = _var(key, (), value)
         variables[f"{key}_stderr"] = _var(key, (), errors[key], suffix="_stderr")
+    for suffix in ("", "_stderr"):  # the old name of effective_friction, for one release
+        variables[f"friction{suffix}"] = variables[f"effective_friction{suffix}"].copy()
+        variables[f"friction{suffix}"].attrs["deprecated"] = f"use effective_friction{suffix}"
     coords = {key: value for key, value in snapshot_coords(y, settings).items()}
     coords["component"] = ("component", np.array(["x", "y", "z"]))
     attrs = {"grain_diameter": diameter, "density": density, "bulk_bottom": float(
@@ -406,7 +409,8 @@ def rheology(run, *, blocks=10, boundary_layer=None, settings=None, fluid_viscos
         Time-mean profiles along ``y``: ``density``, ``solid_fraction``,
         ``velocity``, ``kinetic_stress``, ``contact_stress``, ``stress``,
         ``granular_temperature``, ``shear_rate``, ``coordination_number``;
-        bed averages ``bed_*``, ``friction`` (mu), ``inertial_number`` (I),
+        bed averages ``bed_*``, ``effective_friction`` (mu; ``friction`` too, its
+        old name, for one release), ``inertial_number`` (I),
         ``dimensionless_temperature`` (Theta), ``temperature_anisotropy``,
         ``kinetic_stress_ratio``, ``savage_number`` (and the fluid numbers),
         wall quantities ``wall_friction``, ``wall_dimensionless_temperature``,
@@ -419,7 +423,7 @@ def rheology(run, *, blocks=10, boundary_layer=None, settings=None, fluid_viscos
     >>> cell = basalseis.scenes.shear_cell(size=(8, 8), height=10, wall_velocity=2.0)
     >>> ds = basalseis.simulate(cell, duration=0.05, sample_rate=20e3, rheology=True)
     >>> rh = basalseis.analysis.rheology.rheology(ds)                      # doctest: +SKIP
-    >>> float(rh["friction"]), float(rh["inertial_number"])  # doctest: +SKIP
+    >>> float(rh["effective_friction"]), float(rh["inertial_number"])  # doctest: +SKIP
     """
     from ..dem.system import System
 

@@ -53,8 +53,15 @@ import scipy.fft
 import scipy.ndimage
 import scipy.signal
 import xarray as xr
+from .. import checks
+from . import records
 
 __all__ = [
+    "one_sided_periodogram",
+    "check_band",
+    "segment_samples",
+    "overlap_samples",
+    "window_samples",
     "PSD_UNITS",
     "REFERENCE_DIAMETER",
     "REFERENCE_FMIN",
@@ -94,145 +101,12 @@ _CORNER_SEGMENTS = 32  # corner_frequency's default: record length / 32
 # --------------------------------------------------------------------------
 # Input handling
 # --------------------------------------------------------------------------
-def _component_name(component):
-    """Variable name for ``component`` ("y" -> "force_y"; names pass through)."""
-    if not isinstance(component, str):
-        raise TypeError(f"component must be a str such as 'force_y' or 'y'; got {component!r}")
-    if component in ("x", "y", "z"):
-        return f"force_{component}"
-    return component
-
-
-def _component_letter(component):
-    """Component letter for ``component`` ("force_y" -> "y")."""
-    name = _component_name(component)
-    if name.startswith("force_") and name[6:] in ("x", "y", "z"):
-        return name[6:]
-    return name
-
-
-def _check_positive(value, name, unit):
-    """Return ``value`` as a float after checking it is a finite number > 0."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name} must be a real number in {unit}; got {value!r}")
-    value = float(value)
-    if not np.isfinite(value) or value <= 0.0:
-        raise ValueError(f"{name} must be a finite number > 0 {unit}; got {value!r}")
-    return value
-
-
-def _rate_from_time(da):
-    """Sampling rate (Hz) from a uniform ``time`` coordinate, or None."""
-    if "time" not in da.coords or da["time"].size < 2:
-        return None
-    t = np.asarray(da["time"].values)
-    if t.dtype.kind in "mM":  # datetime64 or timedelta64
-        dt = np.diff(t) / np.timedelta64(1, "s")
-    elif t.dtype.kind in "iuf":
-        dt = np.diff(t.astype(np.float64))
-    else:
-        return None
-    step = float(np.median(dt))
-    if not np.isfinite(step) or step <= 0 or np.max(np.abs(dt - step)) > 1e-6 * step:
-        return None
-    return dt.size / float(np.sum(dt))  # the mean step rounds least
-
-
-def _check_rate_against_time(sample_rate, da):
-    """An explicit ``sample_rate`` must agree with a uniform time coordinate (1e-6 relative)."""
-    from_time = _rate_from_time(da)
-    if from_time is None or isinstance(sample_rate, (bool, np.bool_)) or not isinstance(sample_rate, numbers.Real):
-        return
-    if abs(float(sample_rate) - from_time) > 1e-6 * from_time:
-        raise ValueError(f"sample_rate={sample_rate!r} Hz contradicts the record's time coordinate "
-                         f"({from_time:.9g} Hz); leave sample_rate out to use the coordinate's, or fix one of them")
-
-
-def _as_array(data, name):
-    """Validate a 1-D, finite, real series and return it as float64."""
-    arr = np.asarray(data)
-    if arr.dtype.kind not in "iuf":
-        raise TypeError(f"{name} must hold real numbers (force in N); got dtype {arr.dtype}")
-    if arr.ndim != 1:
-        raise ValueError(
-            f"{name} must be one-dimensional (a single time series); got shape {arr.shape}. "
-            "Pass a run Dataset whole and choose the variable with component=."
-        )
-    if arr.size < 4:
-        raise ValueError(f"{name} must have at least 4 samples; got {arr.size}")
-    finite = np.isfinite(arr)
-    if not finite.all():
-        raise ValueError(
-            f"{name} contains {arr.size - int(finite.sum())} NaN or infinite values; "
-            "spectra need a complete, finite record"
-        )
-    return arr.astype(np.float64, copy=False)
-
-
-def _resolve(force, sample_rate, component="force_y", name="force"):
-    """Turn any accepted input into ``(x, fs)``.
-
-    Parameters
-    ----------
-    force : array_like, xarray.DataArray or xarray.Dataset
-        Force record (N).
-    sample_rate : float or None
-        Sampling rate (Hz); None takes it from the xarray metadata.
-    component : str
-        Dataset variable (or DataArray ``component`` label) to use.
-    name : str
-        Parameter name used in error messages.
-
-    Returns
-    -------
-    x : numpy.ndarray of float64, shape (n,)
-        The force samples (N).
-    fs : float
-        Sampling rate (Hz).
-    """
-    if isinstance(force, xr.Dataset):
-        var = _component_name(component)
-        if var not in force.data_vars:
-            raise ValueError(
-                f"component: the Dataset has no variable {var!r}; "
-                f"it has {sorted(map(str, force.data_vars))}"
-            )
-        da = force[var]
-        if sample_rate is None:
-            sample_rate = force.attrs["sample_rate"] if "sample_rate" in force.attrs else _rate_from_time(da)
-        else:
-            _check_rate_against_time(sample_rate, da)
-        data = da.values
-    elif isinstance(force, xr.DataArray):
-        da = force
-        if "component" in da.dims:
-            letter = _component_letter(component)
-            labels = [str(c) for c in np.atleast_1d(da["component"].values)] if "component" in da.coords else []
-            if letter not in labels:
-                raise ValueError(f"component: {letter!r} is not among the DataArray's components {labels}")
-            da = da.sel(component=letter)
-        if sample_rate is None:
-            sample_rate = force.attrs["sample_rate"] if "sample_rate" in force.attrs else _rate_from_time(da)
-        else:
-            _check_rate_against_time(sample_rate, da)
-        data = da.values
-    else:
-        data = force
-    if sample_rate is None:
-        raise ValueError(
-            "sample_rate is required (Hz, > 0): it was not given and could not be read "
-            "from attrs['sample_rate'] or a uniform 'time' coordinate"
-        )
-    fs = _check_positive(sample_rate, "sample_rate", "Hz")
-    return _as_array(data, name), fs
-
-
-def _segment_samples(n, fs, segment_duration):
+def segment_samples(n, fs, segment_duration):
     """Samples per segment from ``segment_duration`` (s); default n // 8."""
     if segment_duration is None:
         nperseg = n // _DEFAULT_SEGMENTS
         return nperseg if nperseg >= 8 else n
-    duration = _check_positive(segment_duration, "segment_duration", "s")
+    duration = checks.positive(segment_duration, "segment_duration", "s")
     nperseg = int(round(duration * fs))
     if not 4 <= nperseg <= n:
         raise ValueError(
@@ -242,7 +116,7 @@ def _segment_samples(n, fs, segment_duration):
     return nperseg
 
 
-def _overlap_samples(nperseg, overlap):
+def overlap_samples(nperseg, overlap):
     """Samples of overlap between segments from ``overlap`` (fraction)."""
     if isinstance(overlap, (bool, np.bool_)) or not isinstance(overlap, numbers.Real):
         raise TypeError(f"overlap must be a real fraction in [0, 1); got {overlap!r}")
@@ -251,7 +125,7 @@ def _overlap_samples(nperseg, overlap):
     return min(int(float(overlap) * nperseg), nperseg - 1)
 
 
-def _window_array(window, n):
+def window_samples(window, n):
     """Window samples of length ``n`` from a scipy name/tuple or an array."""
     if isinstance(window, (str, tuple)):
         try:
@@ -266,7 +140,7 @@ def _window_array(window, n):
     return w
 
 
-def _periodogram(x, fs, w):
+def one_sided_periodogram(x, fs, w):
     """One-sided periodogram of the rows of ``x`` (time on the last axis).
 
     Parameters
@@ -306,12 +180,12 @@ def _psd_rows(x, fs, method, window, segment_duration, overlap, detrend):
     if method == "periodogram":
         if segment_duration is not None:
             raise ValueError("segment_duration applies to method='welch' or 'rms' only")
-        w = _window_array("boxcar" if window is None else window, n)
+        w = window_samples("boxcar" if window is None else window, n)
         xd = scipy.signal.detrend(x, axis=-1, type=detrend)
-        return _periodogram(xd, fs, w)
-    nperseg = _segment_samples(n, fs, segment_duration)
-    noverlap = _overlap_samples(nperseg, overlap)
-    w = _window_array("hann" if window is None else window, nperseg)
+        return one_sided_periodogram(xd, fs, w)
+    nperseg = segment_samples(n, fs, segment_duration)
+    noverlap = overlap_samples(nperseg, overlap)
+    w = window_samples("hann" if window is None else window, nperseg)
     if method == "welch":
         f, p = scipy.signal.welch(
             x, fs=fs, window=w, nperseg=nperseg, noverlap=noverlap,
@@ -412,7 +286,7 @@ def psd(force, sample_rate=None, *, method="periodogram", window=None,
     .. [3] Percival & Walden (1993), *Spectral Analysis for Physical
        Applications*, chapter 6 (periodogram, WOSA).
     """
-    x, fs = _resolve(force, sample_rate, component)
+    x, fs = records.force_series(force, sample_rate, component)
     return _psd_rows(x, fs, method, window, segment_duration, overlap, detrend)
 
 
@@ -480,13 +354,13 @@ def fmin_for_diameter(diameter, *, reference_diameter=REFERENCE_DIAMETER, refere
     d = np.asarray(diameter, dtype=np.float64)
     if not np.all(np.isfinite(d)) or np.any(d <= 0):
         raise ValueError(f"diameter must be finite and > 0 m; got {diameter!r}")
-    d_ref = _check_positive(reference_diameter, "reference_diameter", "m")
-    f_ref = _check_positive(reference_fmin, "reference_fmin", "Hz")
+    d_ref = checks.positive(reference_diameter, "reference_diameter", "m")
+    f_ref = checks.positive(reference_fmin, "reference_fmin", "Hz")
     out = f_ref * d_ref / d
     return float(out) if out.ndim == 0 else out
 
 
-def _band(fmin, fmax, nyquist):
+def check_band(fmin, fmax, nyquist):
     """Validate an integration band and return ``(fmin, fmax)`` in Hz."""
     if isinstance(fmin, (bool, np.bool_)) or not isinstance(fmin, numbers.Real):
         raise TypeError(f"fmin must be a real number in Hz; got {fmin!r}")
@@ -496,7 +370,7 @@ def _band(fmin, fmax, nyquist):
     if fmax is None:
         fmax = nyquist
     else:
-        fmax = _check_positive(fmax, "fmax", "Hz")
+        fmax = checks.positive(fmax, "fmax", "Hz")
         if fmax > nyquist * (1 + 1e-12):
             raise ValueError(f"fmax must not exceed the Nyquist (highest) frequency {nyquist:g} Hz; got {fmax:g} Hz")
     if fmin >= fmax:
@@ -536,7 +410,7 @@ def fluctuation_from_psd(frequency, power, mean_force, fmin=REFERENCE_FMIN, fmax
     mean_force = float(mean_force)
     if not np.isfinite(mean_force) or mean_force == 0.0:
         raise ValueError(f"mean_force must be finite and non-zero (N); got {mean_force!r}")
-    fmin, fmax = _band(fmin, fmax, float(f[-1]))
+    fmin, fmax = check_band(fmin, fmax, float(f[-1]))
     tol = 1e-9 * df  # bins whose centre sits on a band edge count as inside
     inside = (f >= fmin - tol) & (f <= fmax + tol) & (f > 0)
     return float(np.sum(p[inside]) * df / mean_force**2)
@@ -611,8 +485,8 @@ def fluctuation(force, sample_rate=None, fmin=REFERENCE_FMIN, fmax=None, *, meth
     .. [1] Zrelak, Breard & Dufek, *JGR: Earth Surface*, Eq. (Lambda) and
        Fig. Lambda_I.
     """
-    x, fs = _resolve(force, sample_rate, component)
-    _band(fmin, fmax, fs / 2)  # validate before the FFT
+    x, fs = records.force_series(force, sample_rate, component)
+    check_band(fmin, fmax, fs / 2)  # validate before the FFT
     mean = float(np.mean(x))
     if abs(mean) <= 1e-12 * float(np.max(np.abs(x))):
         raise ValueError("force has zero mean (to rounding), so Lambda, normalised by mean(force)^2, is undefined")
@@ -702,7 +576,7 @@ def mean_frequency(force, sample_rate=None, *, method="periodogram", component="
     ----------
     .. [1] Zrelak, Breard & Dufek, *JGR: Earth Surface*, Eq. (FMEAN).
     """
-    x, fs = _resolve(force, sample_rate, component)
+    x, fs = records.force_series(force, sample_rate, component)
     f, p = _psd_rows(x, fs, method, psd_options.pop("window", None), psd_options.pop("segment_duration", None),
                      psd_options.pop("overlap", 0.5), psd_options.pop("detrend", "constant"))
     if psd_options:
@@ -932,7 +806,7 @@ def corner_frequency(force, sample_rate=None, *, method="welch", segment_duratio
     .. [2] Uhlenbeck, G. E., & Ornstein, L. S. (1930). On the theory of the
        Brownian motion. *Physical Review*, 36, 823-841.
     """
-    x, fs = _resolve(force, sample_rate, component)
+    x, fs = records.force_series(force, sample_rate, component)
     if segment_duration is None and method != "periodogram":
         nperseg = x.size // _CORNER_SEGMENTS
         segment_duration = (nperseg if nperseg >= 8 else x.size) / fs
@@ -983,8 +857,8 @@ def spectral_slope_from_psd(frequency, power, fmin=None, fmax=None, *, bins_per_
     """
     f = np.asarray(frequency, dtype=np.float64)
     centre, mean_power = log_bin(f, power, bins_per_decade)
-    lo = centre[0] if fmin is None else _check_positive(fmin, "fmin", "Hz")
-    hi = centre[-1] if fmax is None else _check_positive(fmax, "fmax", "Hz")
+    lo = centre[0] if fmin is None else checks.positive(fmin, "fmin", "Hz")
+    hi = centre[-1] if fmax is None else checks.positive(fmax, "fmax", "Hz")
     keep = (centre >= lo) & (centre <= hi) & (mean_power > 0)
     if np.count_nonzero(keep) < 2:
         raise ValueError(f"the band {lo:g}-{hi:g} Hz holds {np.count_nonzero(keep)} log bin(s) with power; "
@@ -1029,7 +903,7 @@ def spectral_slope(force, sample_rate=None, fmin=None, fmax=100.0, *, component=
     slope, stderr : float
         See :func:`spectral_slope_from_psd`.
     """
-    x, fs = _resolve(force, sample_rate, component)
+    x, fs = records.force_series(force, sample_rate, component)
     f, p = _psd_rows(x, fs, method, psd_options.pop("window", None), psd_options.pop("segment_duration", None),
                      psd_options.pop("overlap", 0.5), psd_options.pop("detrend", "constant"))
     if psd_options:
@@ -1088,8 +962,8 @@ def resonance_from_psd(frequency, power, fmin, fmax):
     """
     f = np.asarray(frequency, dtype=np.float64)
     p = _check_power(power, f)
-    lo = _check_positive(fmin, "fmin", "Hz") if fmin else 0.0
-    hi = _check_positive(fmax, "fmax", "Hz")
+    lo = checks.positive(fmin, "fmin", "Hz") if fmin else 0.0
+    hi = checks.positive(fmax, "fmax", "Hz")
     if not lo < hi:
         raise ValueError(f"fmin must be < fmax; got fmin={fmin!r} Hz, fmax={fmax!r} Hz")
     band = np.flatnonzero((f >= lo) & (f <= hi))
@@ -1140,7 +1014,7 @@ def resonance(force, sample_rate=None, fmin=100.0, fmax=10e3, *, component="forc
     frequency, q, prominence : float
         See :func:`resonance_from_psd`.
     """
-    x, fs = _resolve(force, sample_rate, component)
+    x, fs = records.force_series(force, sample_rate, component)
     if segment_duration is None:
         segment_duration = max(8, x.size // 16) / fs
     f, p = _psd_rows(x, fs, "welch", psd_options.pop("window", None), segment_duration,
@@ -1247,16 +1121,16 @@ def spectrogram(force, sample_rate=None, *, segment_duration=None, overlap=0.5, 
     .. [1] Zrelak, Breard & Dufek, *JGR: Earth Surface*, Fig. SPGRM(c).
     .. [2] Welch (1967), *IEEE Trans. Audio Electroacoust.* 15(2), 70-73.
     """
-    x, fs = _resolve(force, sample_rate, component)
+    x, fs = records.force_series(force, sample_rate, component)
     if detrend not in _DETRENDS:
         raise ValueError(f"detrend must be one of {_DETRENDS}; got {detrend!r}")
     n = x.size
     if segment_duration is None:
         nperseg = max(min(n, 8), n // 32)
     else:
-        nperseg = _segment_samples(n, fs, segment_duration)
-    noverlap = _overlap_samples(nperseg, overlap)
-    w = _window_array(window, nperseg)
+        nperseg = segment_samples(n, fs, segment_duration)
+    noverlap = overlap_samples(nperseg, overlap)
+    w = window_samples(window, nperseg)
     f, t, sxx = scipy.signal.spectrogram(x, fs=fs, window=w, nperseg=nperseg, noverlap=noverlap,
                                          detrend=detrend, scaling="density", mode="psd")
     t0 = 0.0
@@ -1264,7 +1138,7 @@ def spectrogram(force, sample_rate=None, *, segment_duration=None, overlap=0.5, 
         first = np.asarray(force["time"].values)[:1]
         if first.size and first.dtype.kind in "iuf":
             t0 = float(first[0])
-    name = _component_name(component) if isinstance(force, xr.Dataset) else (getattr(force, "name", None) or "force")
+    name = records.component_name(component) if isinstance(force, xr.Dataset) else (getattr(force, "name", None) or "force")
     return xr.DataArray(
         sxx,
         dims=("frequency", "time"),
@@ -1379,7 +1253,7 @@ def record_error(force, sample_rate=None, durations=None, *, fmin=REFERENCE_FMIN
     .. [2] Percival, D. B., & Walden, A. T. (1993). *Spectral Analysis for
        Physical Applications*. Cambridge University Press.
     """
-    x, fs = _resolve(force, sample_rate, component)
+    x, fs = records.force_series(force, sample_rate, component)
     n = x.size
     if isinstance(min_segments, bool) or not isinstance(min_segments, numbers.Integral) or min_segments < 2:
         raise ValueError(f"min_segments must be an integer >= 2, got {min_segments!r}")

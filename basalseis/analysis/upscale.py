@@ -40,7 +40,8 @@ import scipy.fft
 import scipy.signal
 import xarray as xr
 
-from . import spectra
+from .. import checks
+from . import records, spectra
 
 __all__ = [
     "CORRELATED_BELOW_INERTIAL_NUMBER",
@@ -348,18 +349,18 @@ def field_force(ds, footprint_area, seed=0, *, duration=None, method="auto", com
        surrogate data. *Physica D*, 58, 77-94.
     """
     runs = _runs(ds)
-    fs = spectra._check_positive(_common_attr(runs, "sample_rate", "Hz"), "sample_rate", "Hz")
+    fs = checks.positive(_common_attr(runs, "sample_rate", "Hz"), "sample_rate", "Hz")
     a0 = _area(_common_attr(runs, "plate_area", "m^2"), "plate_area")
     ap = _area(footprint_area, "footprint_area")
     _warn_smaller_than_plate(ap, a0, stacklevel=2)
     if method not in ("auto", "sum", "synthesis"):
         raise ValueError(f"method must be 'auto', 'sum' or 'synthesis'; got {method!r}")
-    records = [spectra._resolve(d, fs, component, name="ds")[0] for d in runs]
-    shortest = min(r.size for r in records)
+    plates = [records.force_series(d, fs, component, name="ds")[0] for d in runs]
+    shortest = min(r.size for r in plates)
     if duration is None:
         nperseg = shortest
     else:
-        dur = spectra._check_positive(duration, "duration", "s")
+        dur = checks.positive(duration, "duration", "s")
         nperseg = int(round(dur * fs))
         if not 4 <= nperseg <= shortest:
             raise ValueError(
@@ -368,7 +369,7 @@ def field_force(ds, footprint_area, seed=0, *, duration=None, method="auto", com
             )
     ratio = ap / a0
     needed = max(1, math.ceil(ratio * (1 - 1e-12)))
-    segments = _segments(records, nperseg)
+    segments = _segments(plates, nperseg)
     available = segments.shape[0]
     if method == "auto":
         method = "sum" if available >= needed else "synthesis"
@@ -379,7 +380,7 @@ def field_force(ds, footprint_area, seed=0, *, duration=None, method="auto", com
         )
     status = forcing_assumption(_inertial_number(runs))
     rng = np.random.default_rng(seed)
-    total = np.concatenate(records)
+    total = np.concatenate(plates)
     mean = float(np.mean(total))
     if method == "sum":
         chosen = rng.choice(available, size=needed, replace=False)
@@ -388,16 +389,16 @@ def field_force(ds, footprint_area, seed=0, *, duration=None, method="auto", com
         fluct = np.sqrt(ratio / needed) * pieces.sum(axis=0)
         used = needed
     else:
-        _, p = spectra._periodogram(segments - segments.mean(axis=1, keepdims=True), fs, np.ones(nperseg))
+        _, p = spectra.one_sided_periodogram(segments - segments.mean(axis=1, keepdims=True), fs, np.ones(nperseg))
         target = ratio * p.mean(axis=0)
         fluct = _random_phase(target, nperseg, fs, rng)
         used = available
-    letter = spectra._component_letter(component)
+    letter = records.component_letter(component)
     return xr.DataArray(
         ratio * mean + fluct,
         dims=("time",),
         coords={"time": ("time", np.arange(nperseg) / fs, {"units": "s", "long_name": "time"})},
-        name=f"field_{spectra._component_name(component)}",
+        name=f"field_{records.component_name(component)}",
         attrs={
             "units": "N",
             "long_name": f"field-scale basal force, {letter} component",
@@ -451,13 +452,13 @@ def _tile_records(ds, component):
     expected = {"time", "component", "tile_x", "tile_z"}
     if set(tiles.dims) != expected:
         raise ValueError(f"ds: force_tiles must have dims {sorted(expected)}; got {tiles.dims}")
-    letter = spectra._component_letter(component)
+    letter = records.component_letter(component)
     labels = [str(c) for c in tiles["component"].values] if "component" in tiles.coords else []
     if letter not in labels:
         raise ValueError(f"component: {letter!r} is not among force_tiles components {labels}")
     if "sample_rate" not in ds.attrs:
         raise ValueError("sample_rate: the run Dataset lacks attrs['sample_rate'] (Hz)")
-    fs = spectra._check_positive(ds.attrs["sample_rate"], "sample_rate", "Hz")
+    fs = checks.positive(ds.attrs["sample_rate"], "sample_rate", "Hz")
     arr = np.asarray(tiles.sel(component=letter).transpose("time", "tile_x", "tile_z").values)
     if arr.dtype.kind not in "iuf":
         raise TypeError(f"ds: force_tiles must hold real numbers; got dtype {arr.dtype}")
@@ -515,7 +516,7 @@ def plate_size_effect(ds, *, component="force_y", block_shapes=None, fmin=spectr
     n, nx, nz = arr.shape
     if n < 4:
         raise ValueError(f"ds: force_tiles needs at least 4 samples; got {n}")
-    spectra._band(fmin, None, fs / 2)
+    spectra.check_band(fmin, None, fs / 2)
     shapes = _block_shapes(nx, nz, block_shapes)
     tile_area = a0 / (nx * nz)
     f_mean, f_std, lam, count = [], [], [], []
@@ -523,7 +524,7 @@ def plate_size_effect(ds, *, component="force_y", block_shapes=None, fmin=spectr
         bx, bz = nx // kx, nz // kz
         blocks = arr[:, : bx * kx, : bz * kz].reshape(n, bx, kx, bz, kz).sum(axis=(2, 4)).reshape(n, bx * bz).T
         means = blocks.mean(axis=1)
-        f, p = spectra._periodogram(blocks - means[:, None], fs, np.ones(n))
+        f, p = spectra.one_sided_periodogram(blocks - means[:, None], fs, np.ones(n))
         positive = f > 0
         amp = np.sqrt(p[:, positive])
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -591,7 +592,7 @@ def _tile_pitch(ds, nx, nz):
     """
     size, tiles, diameter = _attr_pair(ds, "size"), _attr_pair(ds, "tiles"), ds.attrs.get("diameter")
     if size is not None and tiles is not None and diameter is not None:
-        d = spectra._check_positive(diameter, "diameter", "m")
+        d = checks.positive(diameter, "diameter", "m")
         px, pz = size[0] * d / tiles[0], size[1] * d / tiles[1]
         whole = (int(round(tiles[0])), int(round(tiles[1]))) == (nx, nz)
     elif "plate_area" in ds.attrs:
@@ -751,12 +752,12 @@ def tile_coherence(ds, component="force_y", segment_duration=None, *, overlap=0.
         raise TypeError(f"periodic must be True, False or None; got {periodic!r}")
     if n < 8:
         raise ValueError(f"ds: force_tiles needs at least 8 samples; got {n}")
-    nperseg = spectra._segment_samples(n, fs, segment_duration)
+    nperseg = spectra.segment_samples(n, fs, segment_duration)
     if nperseg > n // 2:
         raise ValueError(f"segment_duration must be at most half the record ({n // 2 / fs:g} s) so that two "
                          f"blocks give a sampling error; got {nperseg / fs:g} s")
-    noverlap = spectra._overlap_samples(nperseg, overlap)
-    w = spectra._window_array(window, nperseg)
+    noverlap = spectra.overlap_samples(nperseg, overlap)
+    w = spectra.window_samples(window, nperseg)
     most = min(MAX_COHERENCE_BLOCKS, n // nperseg)
     if blocks is None:
         nb = most
@@ -962,8 +963,8 @@ def fit_coherence(coherence, *, bins_per_decade=2, fmin=None, fmax=None, isotrop
     if not isinstance(coherence, xr.Dataset) or "coherence" not in coherence.data_vars:
         raise TypeError("coherence must be the Dataset of upscale.tile_coherence")
     f = coherence["frequency"].values
-    fmin = float(f[0]) if fmin is None else spectra._check_positive(fmin, "fmin", "Hz")
-    fmax = float(f[-1]) if fmax is None else spectra._check_positive(fmax, "fmax", "Hz")
+    fmin = float(f[0]) if fmin is None else checks.positive(fmin, "fmin", "Hz")
+    fmax = float(f[-1]) if fmax is None else checks.positive(fmax, "fmax", "Hz")
     if not fmin < fmax or fmax < f[0] or fmin > f[-1]:
         raise ValueError(f"fmin, fmax must satisfy fmin < fmax and overlap the coherence's {f[0]:g}-{f[-1]:g} Hz; "
                          f"got {fmin:g}, {fmax:g}")

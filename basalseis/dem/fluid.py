@@ -76,6 +76,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import checks
 from .fluid_kernels import ERGUN_LIMIT, MIN_FLUID_FRACTION, NEWTON_REYNOLDS  # noqa: F401
 
 __all__ = ["Fluid", "FLUIDS", "FLUID_STEP_PER_DIAMETER", "FloatingBedWarning", "drag_coefficient",
@@ -93,15 +94,6 @@ FLUID_STEP_PER_DIAMETER = 2e-2
 
 class FloatingBedWarning(UserWarning):
     """The fluid is at least as dense as the grains: the bed will float or not settle."""
-
-
-def _positive(name, value, unit):
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise TypeError(f"{name} must be a real number [{unit}], got {type(value).__name__}")
-    value = float(value)
-    if not math.isfinite(value) or value <= 0.0:
-        raise ValueError(f"{name} must be a finite number > 0 {unit}, got {value!r}")
-    return value
 
 
 @dataclass(frozen=True)
@@ -135,15 +127,15 @@ class Fluid:
     time_step: float = None
 
     def __post_init__(self):
-        object.__setattr__(self, "density", _positive("density", self.density, "kg/m^3"))
-        object.__setattr__(self, "viscosity", _positive("viscosity", self.viscosity, "Pa s"))
-        size = _positive("cell_size", self.cell_size, "diameters")
+        object.__setattr__(self, "density", checks.positive(self.density, "density", "kg/m^3"))
+        object.__setattr__(self, "viscosity", checks.positive(self.viscosity, "viscosity", "Pa s"))
+        size = checks.positive(self.cell_size, "cell_size", "diameters")
         if size < 1.0:
             raise ValueError(f"cell_size must be >= 1 diameter (a slab must hold grains), "
                              f"got {size!r}")
         object.__setattr__(self, "cell_size", size)
         if self.time_step is not None:
-            object.__setattr__(self, "time_step", _positive("time_step", self.time_step, "s"))
+            object.__setattr__(self, "time_step", checks.positive(self.time_step, "time_step", "s"))
 
     @classmethod
     def preset(cls, name, **kwargs):

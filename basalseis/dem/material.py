@@ -6,6 +6,7 @@ DAMP, TCOL and Table 1), which is MFiX-DEM's default model.
 """
 import math
 from dataclasses import dataclass, field, replace
+from .. import checks
 
 __all__ = ["MAX_DT_FACTOR", "TANGENTIAL_PRESETS", "STABILITY_COORDINATION", "damping_factor",
            "Material"]
@@ -54,14 +55,6 @@ def damping_factor(restitution):
     """
     log_e = math.log(restitution)
     return 2.0 * abs(log_e) / math.sqrt(math.pi**2 + log_e**2)
-
-
-def _check_positive(name, value):
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise TypeError(f"{name} must be a real number, got {type(value).__name__}")
-    if not math.isfinite(value) or value <= 0.0:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    return float(value)
 
 
 @dataclass(frozen=True)
@@ -122,9 +115,9 @@ class Material:
     _c_e: float = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        diameter = _check_positive("diameter", self.diameter)
-        density = _check_positive("density", self.density)
-        kn = 2.0e8 * diameter if self.kn is None else _check_positive("kn", self.kn)
+        diameter = checks.positive(self.diameter, "diameter")
+        density = checks.positive(self.density, "density")
+        kn = 2.0e8 * diameter if self.kn is None else checks.positive(self.kn, "kn")
         e = self.restitution
         if isinstance(e, bool) or not isinstance(e, (int, float)):
             raise TypeError(f"restitution must be a real number, got {type(e).__name__}")
@@ -135,7 +128,7 @@ class Material:
             raise TypeError(f"friction must be a real number, got {type(mu).__name__}")
         if not math.isfinite(mu) or mu < 0.0:
             raise ValueError(f"friction must be a finite number >= 0, got {mu!r}")
-        kt_ratio = _check_positive("kt_ratio", self.kt_ratio)
+        kt_ratio = checks.positive(self.kt_ratio, "kt_ratio")
         etat = self.etat_ratio
         if isinstance(etat, bool) or not isinstance(etat, (int, float)):
             raise TypeError(f"etat_ratio must be a real number, got {type(etat).__name__}")

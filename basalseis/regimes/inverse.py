@@ -79,6 +79,7 @@ import scipy.signal
 import scipy.stats
 import xarray as xr
 
+from .._deprecation import renamed
 from ..analysis import spectra, upscale
 from . import table as regime_table
 from .table import REGIME_BOUNDARIES, REGIMES, regime_of
@@ -294,8 +295,9 @@ def _credible_set(post, level, step):
     return chosen, np.where(closed, np.cumsum(starts, axis=1), 0)
 
 
+@renamed(area="footprint_area")
 def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, density=1050.0, band=None,
-                 table=None, *, scene="shear_cell", fluid=None, area=None, level=0.68, max_interval=0.5,
+                 table=None, *, scene="shear_cell", fluid=None, footprint_area=None, level=0.68, max_interval=0.5,
                  uncertainty=None):
     """Inertial number and regime of a flow from its basal-force metrics.
 
@@ -334,7 +336,7 @@ def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, 
         [kg m-3]): the table's rows of that fluid are compared with
         (:func:`basalseis.regimes.table.scene_rows`, within 5 %); default None,
         a dry flow and the dry rows.
-    area : float or array_like, optional
+    footprint_area : float or array_like, optional
         Area (m^2) the observed force was summed over. Lambda of
         uncorrelated forcing falls as 1/area, so it is compared as
         Lambda area / d^2; default a plate of the table's size in grain
@@ -394,7 +396,7 @@ def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, 
     band = _check_band(band)
     tab = regime_table.scene_rows(regime_table.load_table(table), scene, fluid)
     grains = float(tab.attrs["plate_grains"])
-    a = None if area is None else _parameter(area, "area", "m2", 1e-12, 1e12, "areas are in m^2")
+    a = None if footprint_area is None else _parameter(footprint_area, "footprint_area", "m2", 1e-12, 1e12, "areas are in m^2")
     nan = np.float64(np.nan)
     lam = nan if fluctuation is None else _quantity(fluctuation, "fluctuation", "1", ("1", "", "dimensionless"))
     fm = nan if mean_frequency is None else _quantity(mean_frequency, "mean_frequency", "Hz", ("Hz", "s-1"))

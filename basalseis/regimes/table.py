@@ -67,7 +67,7 @@ import numpy as np
 import xarray as xr
 
 from .. import __version__, schemas
-from ..analysis import spectra
+from ..analysis import records, spectra
 
 __all__ = ["REGIMES", "REGIME_BOUNDARIES", "BINS_PER_DECADE", "VARIABLES", "SCENES", "FLUID_TOLERANCE",
            "regime_of", "scene_rows",
@@ -141,7 +141,7 @@ VARIABLES = {
 }
 _STRINGS = ("scene", "inertial_number_source")
 _RHEOLOGY = {"inertial_number": "inertial_number", "solid_fraction": "bed_solid_fraction",
-             "effective_friction": "friction", "dimensionless_temperature": "dimensionless_temperature"}
+             "effective_friction": "effective_friction", "dimensionless_temperature": "dimensionless_temperature"}
 
 
 def regime_of(inertial_number):
@@ -226,7 +226,7 @@ def _row(ds, rid, component, blocks):
     for key in ("diameter", "kn", "density", "plate_area"):
         if key not in ds.attrs:
             raise ValueError(f"run {rid}: attrs lack {key!r} (a basalseis.simulate record has it)")
-    x, fs = spectra._resolve(ds, None, component)
+    x, fs = records.force_series(ds, None, component)
     mean = float(np.mean(x))
     if not mean > 0:
         raise ValueError(f"run {rid}: the mean of {component} is {mean:g} N; the basal normal force must "

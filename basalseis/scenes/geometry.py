@@ -25,6 +25,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from .. import checks
 from ..dem.material import Material
 
 __all__ = ["Scene", "ShearCell", "InclinedChute", "shear_cell", "inclined_chute",
@@ -44,29 +45,10 @@ class SmallDomainWarning(UserWarning):
     """The domain is smaller than the seed's 40 d x 40 d x 20 d."""
 
 
-def _number(name, value, lo=None, hi=None, lo_open=False, hi_open=False, unit=""):
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise TypeError(f"{name} must be a number{' in ' + unit if unit else ''}, "
-                        f"got {type(value).__name__}")
-    value = float(value)
-    ok = math.isfinite(value)
-    if lo is not None:
-        ok &= value > lo if lo_open else value >= lo
-    if hi is not None:
-        ok &= value < hi if hi_open else value <= hi
-    if not ok:
-        lo_s = "" if lo is None else f"{'>' if lo_open else '>='} {lo:g}"
-        hi_s = "" if hi is None else f"{'<' if hi_open else '<='} {hi:g}"
-        rng = " and ".join(x for x in (lo_s, hi_s) if x)
-        raise ValueError(f"{name} must be finite{' and ' + rng if rng else ''}"
-                         f"{' ' + unit if unit else ''}, got {value!r}")
-    return value
-
-
 def _size(value, height, min_height, kind):
     if len(value) != 2:
         raise ValueError(f"size must be (x, z) in diameters, got {value!r}")
-    size = tuple(int(round(_number("size", v, lo=MIN_SIZE, unit="diameters"))) for v in value)
+    size = tuple(int(round(checks.number(v, "size", "diameters", at_least=MIN_SIZE))) for v in value)
     if height < min_height:
         raise ValueError(f"height must be >= {min_height} diameters for a {kind}, got {height!r}")
     if min(size) < SEED_SIZE[0] or height < 20:
@@ -93,9 +75,8 @@ class Scene:
     dt_factor: float = 50.0
 
     def _check_common(self, kind, min_height):
-        object.__setattr__(self, "diameter", _number("diameter", self.diameter, lo=0,
-                                                     lo_open=True, unit="m"))
-        _number("height", self.height, unit="diameters")
+        object.__setattr__(self, "diameter", checks.number(self.diameter, "diameter", "m", above=0))
+        checks.number(self.height, "height", "diameters")
         object.__setattr__(self, "height", float(self.height))
         object.__setattr__(self, "size", _size(tuple(self.size), self.height, min_height, kind))
         mat = self.material
@@ -109,7 +90,7 @@ class Scene:
         object.__setattr__(self, "material", mat)
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
             raise TypeError(f"seed must be an integer, got {self.seed!r}")
-        _number("plate_relief", self.plate_relief, lo=0, hi=1, unit="diameters")
+        checks.number(self.plate_relief, "plate_relief", "diameters", at_least=0, at_most=1)
         if len(self.tiles) != 2 or any(int(t) != t or t < 1 for t in self.tiles):
             raise ValueError(f"tiles must be two integers >= 1, got {self.tiles!r}")
         object.__setattr__(self, "tiles", tuple(int(t) for t in self.tiles))
@@ -164,12 +145,12 @@ class ShearCell(Scene):
                 raise TypeError(f"fluid must be a basalseis.Fluid or None, got "
                                 f"{type(self.fluid).__name__}")
             self.fluid.check_grains(self.material.density, stacklevel=4)
-        _number("wall_velocity", self.wall_velocity, lo=0, hi=100, unit="m/s")
-        _number("pressure", self.pressure, lo=0, lo_open=True, unit="Pa")
-        _number("detached_fraction", self.detached_fraction, lo=0, hi=1)
-        _number("plate_damping", self.plate_damping, lo=0, unit="(critical damping ratio)")
-        _number("plate_absorber", self.plate_absorber, lo=0, hi=1,
-                unit="(absorber mass / mass of the plate-and-bed mode)")
+        checks.number(self.wall_velocity, "wall_velocity", "m/s", at_least=0, at_most=100)
+        checks.number(self.pressure, "pressure", "Pa", above=0)
+        checks.number(self.detached_fraction, "detached_fraction", at_least=0, at_most=1)
+        checks.number(self.plate_damping, "plate_damping", "(critical damping ratio)", at_least=0)
+        checks.number(self.plate_absorber, "plate_absorber", "(absorber mass / mass of the plate-and-bed mode)",
+                      at_least=0, at_most=1)
 
     @property
     def shear_rate(self):
@@ -190,11 +171,10 @@ class InclinedChute(Scene):
         self._check_common("chute", MIN_CHUTE_HEIGHT)
         if getattr(self, "fluid", None) is not None:
             raise ValueError(CHUTE_FLUID_MESSAGE)
-        _number("angle", self.angle, lo=0, hi=90, lo_open=True, hi_open=True, unit="degrees")
+        checks.number(self.angle, "angle", "degrees", above=0, below=90)
         if self.destabilise_angle is None:
             object.__setattr__(self, "destabilise_angle", max(self.angle, 30.0))
-        _number("destabilise_angle", self.destabilise_angle, lo=self.angle, hi=90,
-                hi_open=True, unit="degrees")
+        checks.number(self.destabilise_angle, "destabilise_angle", "degrees", at_least=self.angle, below=90)
 
 
 #: Why chutes take no fluid (see :func:`inclined_chute`).
@@ -470,9 +450,9 @@ def tune_absorber(plate_mass, frequency, mass_ratio=0.2):
         m_a [kg], k_a [N m^-1], c_a [N s m^-1], as taken by
         :meth:`basalseis.dem.System.set_top_plate_absorber`.
     """
-    _number("plate_mass", plate_mass, lo=0, lo_open=True, unit="kg")
-    _number("frequency", frequency, lo=0, lo_open=True, unit="Hz")
-    _number("mass_ratio", mass_ratio, lo=0, lo_open=True, hi=1, unit="(absorber / plate mass)")
+    checks.number(plate_mass, "plate_mass", "kg", above=0)
+    checks.number(frequency, "frequency", "Hz", above=0)
+    checks.number(mass_ratio, "mass_ratio", "(absorber / plate mass)", above=0, at_most=1)
     mass = mass_ratio * plate_mass
     omega_p = 2.0 * math.pi * frequency
     omega_a = omega_p / (1.0 + mass_ratio)

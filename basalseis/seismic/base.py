@@ -13,9 +13,9 @@ functions and the synthesis can share it without importing one another:
 * :func:`antialias_gain` -- the zero-phase anti-alias gain of
   :func:`basalseis.seismic.synthesize`, which :func:`response_end` applies
   too, so that both see the same band.
-* Argument checks that name the parameter and its unit (``_number``,
-  ``_frequency``, ``_motion``) and the discrete-time Fourier transform
-  ``_dtft``.
+* Argument checks of frequency arrays and motion letters (``_frequency``,
+  ``_motion``; numbers are checked by :mod:`basalseis.checks`) and the
+  discrete-time Fourier transform ``_dtft``.
 """
 from __future__ import annotations
 
@@ -26,6 +26,7 @@ import warnings
 
 import numpy as np
 import scipy.signal
+from .. import checks
 
 __all__ = [
     "MOTIONS",
@@ -50,29 +51,6 @@ PASSBAND_FRACTION = 0.8
 # --------------------------------------------------------------------------
 # Input handling
 # --------------------------------------------------------------------------
-def _number(value, name, unit, *, minimum=None, strict=True, maximum=None, allow_inf=False):
-    """Return ``value`` as a float after checking its type and range.
-
-    Raises a ``TypeError`` for a non-number and a ``ValueError`` naming the
-    parameter, its unit and the accepted range otherwise.
-    """
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name} must be a real number ({unit}); got {value!r}")
-    value = float(value)
-    lo = "" if minimum is None else f"{'>' if strict else '>='} {minimum:g}"
-    hi = "" if maximum is None else f"< {maximum:g}"
-    allowed = " and ".join(s for s in (lo, hi) if s)
-    allowed = f"a finite number{' ' + allowed if allowed else ''} {unit}".rstrip() + (" (or inf)" if allow_inf else "")
-    bad = math.isnan(value) or (math.isinf(value) and not allow_inf)
-    if minimum is not None:
-        bad = bad or value < minimum or (strict and value == minimum)
-    if maximum is not None:
-        bad = bad or value >= maximum
-    if bad:
-        raise ValueError(f"{name} must be {allowed}; got {value!r}")
-    return value
-
-
 def _frequency(frequency):
     """Frequencies (Hz) as a 1-D float array, checked finite and >= 0."""
     try:
@@ -224,8 +202,8 @@ def response_end(green, max_frequency, min_frequency=None, derivative=0):
         Time, s (>= 0). If 2^22 samples do not hold the response, the window's
         half length (a warning says so).
     """
-    f_max = _number(max_frequency, "max_frequency", "Hz", minimum=0.0)
-    f_min = f_max * 1e-4 if min_frequency is None else _number(min_frequency, "min_frequency", "Hz", minimum=0.0)
+    f_max = checks.number(max_frequency, "max_frequency", "Hz", above=0.0)
+    f_min = f_max * 1e-4 if min_frequency is None else checks.number(min_frequency, "min_frequency", "Hz", above=0.0)
     if f_min >= f_max:
         raise ValueError(f"min_frequency ({f_min:g} Hz) must be below max_frequency ({f_max:g} Hz)")
     if derivative not in (0, 1, 2):
@@ -365,7 +343,7 @@ class Green(abc.ABC):
             t_k = k / sampling_rate per unit impulse (N s) of force component
             c delivered at t = 0, i.e. m/(N s).
         """
-        fs = _number(sampling_rate, "sampling_rate", "Hz", minimum=0.0)
+        fs = checks.number(sampling_rate, "sampling_rate", "Hz", above=0.0)
         if isinstance(n_samples, (bool, np.bool_)) or not isinstance(n_samples, numbers.Integral) or n_samples < 2:
             raise ValueError(f"n_samples must be an integer >= 2; got {n_samples!r}")
         f = np.fft.rfftfreq(int(n_samples), 1.0 / fs)

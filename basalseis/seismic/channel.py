@@ -73,9 +73,9 @@ import scipy.integrate
 import scipy.special
 import xarray as xr
 
-from .. import __version__
+from .. import __version__, checks
 from . import response as _response
-from .base import _frequency, _number
+from .base import _frequency
 from .rayleigh import RayleighGreen
 
 __all__ = ["line_source_psd", "flow_force_psd", "passing_psd", "passing_flow", "plot_passing"]
@@ -264,13 +264,13 @@ def line_source_psd(f, force_psd_per_metre, distance, length=None, offset=0.0, o
     .. [4] Abramowitz & Stegun (1964), 9.6.24.
     """
     freq, s = _line_psd(f, force_psd_per_metre)
-    r0 = _number(distance, "distance", "m", minimum=0.0)
-    offset = _number(offset, "offset", "m")
-    epsrel = _number(epsrel, "epsrel", "(dimensionless)", minimum=0.0, maximum=1.0)
+    r0 = checks.number(distance, "distance", "m", above=0.0)
+    offset = checks.number(offset, "offset", "m")
+    epsrel = checks.number(epsrel, "epsrel", "(dimensionless)", above=0.0, below=1.0)
     if length is None:
         lo, hi = -math.inf, math.inf
     else:
-        length = _number(length, "length", "m", minimum=0.0)
+        length = checks.number(length, "length", "m", above=0.0)
         lo, hi = offset - length / 2.0, offset + length / 2.0
     if not (isinstance(green_class, type) and hasattr(green_class, "transfer")):
         raise TypeError(f"green_class must be a Green's function class (RayleighGreen, LambGreen); got {green_class!r}")
@@ -418,7 +418,7 @@ def flow_force_psd(frequency, inertial_number=None, diameter=None, *, normal_str
     if run is not None:
         if not isinstance(run, xr.Dataset):
             raise TypeError(f"run must be a run xarray Dataset; got {type(run).__name__}")
-        area = _number(run.attrs.get("plate_area", float("nan")), "run.attrs['plate_area']", "m^2", minimum=0.0)
+        area = checks.number(run.attrs.get("plate_area", float("nan")), "run.attrs['plate_area']", "m^2", above=0.0)
         if inertial_number is None:
             inertial_number = run.attrs.get("inertial_number")
         frequencies, power = spectra.psd(run, component=component)
@@ -428,8 +428,8 @@ def flow_force_psd(frequency, inertial_number=None, diameter=None, *, normal_str
         source = f"run (plate {area:g} m^2, {run.sizes['time']} samples)"
         diameter = run.attrs.get("diameter", diameter)
     else:
-        inertial = _number(inertial_number, "inertial_number", "(dimensionless)", minimum=0.0)
-        d = _number(diameter, "diameter", "m", minimum=0.0)
+        inertial = checks.number(inertial_number, "inertial_number", "(dimensionless)", above=0.0)
+        d = checks.number(diameter, "diameter", "m", above=0.0)
         tab = regime_table.load_table(table)
         rows = regime_table.scene_rows(tab, scene)
         sizes = np.asarray(rows["diameter"].values, dtype=np.float64)
@@ -463,7 +463,7 @@ def flow_force_psd(frequency, inertial_number=None, diameter=None, *, normal_str
         diameter = nearest
     stress = mean_force / area
     if normal_stress is not None:
-        target = _number(normal_stress, "normal_stress", "Pa", minimum=0.0)
+        target = checks.number(normal_stress, "normal_stress", "Pa", above=0.0)
         plate = plate * (target / stress) ** 2
         stress = target
     inertial = None if inertial_number is None else float(inertial_number)
@@ -509,14 +509,14 @@ def _per_area(force_psd_per_area, f):
 
 
 def _geometry(length, width, speed, distance, front_start, duration):
-    length = _number(length, "length", "m", minimum=0.0)
-    width = _number(width, "width", "m", minimum=0.0)
-    speed = _number(speed, "speed", "m/s", minimum=0.0)
-    r0 = _number(distance, "distance", "m", minimum=0.0)
+    length = checks.number(length, "length", "m", above=0.0)
+    width = checks.number(width, "width", "m", above=0.0)
+    speed = checks.number(speed, "speed", "m/s", above=0.0)
+    r0 = checks.number(distance, "distance", "m", above=0.0)
     if width >= r0:
         raise ValueError(f"width ({width:g} m) must be below distance ({r0:g} m): the flow is taken as a line at "
                          f"the channel's centre, which needs the station well outside it")
-    start = -0.5 * speed * duration if front_start is None else _number(front_start, "front_start", "m")
+    start = -0.5 * speed * duration if front_start is None else checks.number(front_start, "front_start", "m")
     return length, width, speed, r0, start
 
 
@@ -702,9 +702,9 @@ def passing_flow(force_psd_per_area, *, length, width, speed, distance, duration
 
     from . import synthesis
 
-    duration = _number(duration, "duration", "s", minimum=0.0)
-    sr = _number(sampling_rate, "sampling_rate", "Hz", minimum=0.0)
-    step = _number(time_step, "time_step", "s", minimum=0.0)
+    duration = checks.number(duration, "duration", "s", above=0.0)
+    sr = checks.number(sampling_rate, "sampling_rate", "Hz", above=0.0)
+    step = checks.number(time_step, "time_step", "s", above=0.0)
     if output not in _OUTPUTS:
         raise ValueError(f"output must be one of {_OUTPUTS}; got {output!r}")
     if output == "COUNTS" and response is None:

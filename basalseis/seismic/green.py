@@ -96,7 +96,9 @@ import numbers
 
 import numpy as np
 
-from .base import ARRIVAL_ENERGY_FRACTION, MOTIONS, Green, _dtft, _frequency, _motion, _number, response_end
+from .. import checks
+from .._deprecation import renamed
+from .base import ARRIVAL_ENERGY_FRACTION, MOTIONS, Green, _dtft, _frequency, _motion, response_end
 from .lamb import LambGreen
 from .rayleigh import (
     DEFAULT_POISSON_RATIO,
@@ -199,7 +201,7 @@ class EmpiricalGreen(Green):
             raise ValueError(f"component must be 'x', 'y' or 'z' (the force direction in plate axes); "
                              f"got {component!r}")
         self.component = component
-        self.impulse = _number(impulse, "impulse", "N s")
+        self.impulse = checks.number(impulse, "impulse", "N s")
         if self.impulse == 0.0:
             raise ValueError("impulse must be a non-zero impulse in N s; got 0.0")
         if output not in _OUTPUTS:
@@ -226,8 +228,8 @@ class EmpiricalGreen(Green):
             self._data[letter] = (data / self.impulse, float(tr.stats.starttime - origin))
         if distance is None:
             distance = traces[0].stats.get("distance", None)
-        self.distance = None if distance is None else _number(distance, "distance", "m", minimum=0.0, strict=False)
-        self.azimuth = _number(azimuth, "azimuth", "degrees")
+        self.distance = None if distance is None else checks.number(distance, "distance", "m", at_least=0.0)
+        self.azimuth = checks.number(azimuth, "azimuth", "degrees")
 
     @property
     def motions(self):
@@ -277,8 +279,8 @@ class EmpiricalGreen(Green):
             records, as stored); default :data:`ARRIVAL_ENERGY_FRACTION`.
             Noise before the arrival makes this earlier, never later.
         """
-        fraction = ARRIVAL_ENERGY_FRACTION if fraction is None else _number(fraction, "fraction", "", minimum=0.0,
-                                                                           maximum=1.0)
+        fraction = ARRIVAL_ENERGY_FRACTION if fraction is None else \
+            checks.number(fraction, "fraction", "", above=0.0, below=1.0)
         times = []
         for data, start in self._data.values():
             energy = np.cumsum(data ** 2)
@@ -291,7 +293,7 @@ class EmpiricalGreen(Green):
 
         Parameters and returns as :meth:`Green.last_arrival`; the band does not matter here.
         """
-        _number(max_frequency, "max_frequency", "Hz", minimum=0.0)
+        checks.number(max_frequency, "max_frequency", "Hz", above=0.0)
         return float(max(start + data.size / self.sampling_rate for data, start in self._data.values()))
 
     def __repr__(self):
@@ -343,8 +345,8 @@ class Footprint(Green):
         if distance is None:
             known = [g.distance for g in greens]
             distance = float(np.dot(weights, known) / weights.sum()) if None not in known else None
-        self.distance = None if distance is None else _number(distance, "distance", "m", minimum=0.0, strict=False)
-        self.azimuth = _number(greens[0].azimuth if azimuth is None else azimuth, "azimuth", "degrees")
+        self.distance = None if distance is None else checks.number(distance, "distance", "m", at_least=0.0)
+        self.azimuth = checks.number(greens[0].azimuth if azimuth is None else azimuth, "azimuth", "degrees")
 
     def transfer(self, frequency, motion="Z"):
         """Coherent sum ``sum_j w_j G_j.transfer``, m/N, shape (3, n_freq).
@@ -388,7 +390,8 @@ class Footprint(Green):
         return f"Footprint({len(self.greens)} sub-areas, distance={self.distance!r}, azimuth={self.azimuth!r})"
 
 
-def footprint(green_class, area, centre_distance, n=8, *, azimuth=0.0, **kwargs):
+@renamed(area="footprint_area")
+def footprint(green_class, footprint_area, centre_distance, n=8, *, azimuth=0.0, **kwargs):
     """Green's function of a rectangular footprint, summed over n x n sub-areas.
 
     Parameters
@@ -396,8 +399,8 @@ def footprint(green_class, area, centre_distance, n=8, *, azimuth=0.0, **kwargs)
     green_class : type
         A Green's function class taking ``distance`` and ``azimuth``
         (:class:`RayleighGreen`, :class:`LambGreen`).
-    area : float or (float, float)
-        Footprint area, m^2 (a square aligned with x and z), or its
+    footprint_area : float or (float, float)
+        Footprint footprint_area, m^2 (a square aligned with x and z), or its
         (length along x, width along z) in m.
     centre_distance : float
         Distance from the footprint centre to the station, m; the station
@@ -413,7 +416,7 @@ def footprint(green_class, area, centre_distance, n=8, *, azimuth=0.0, **kwargs)
     Returns
     -------
     Footprint
-        Sub-area (i, j) is the rectangle centred at x_i, z_j (the grid of cell
+        Sub-footprint_area (i, j) is the rectangle centred at x_i, z_j (the grid of cell
         centres); it carries the force fraction 1/(n_x n_z) and has its own
         distance and azimuth to the station. ``Footprint.transfer`` is the
         coherent sum, ``Footprint.power`` the incoherent one.
@@ -422,20 +425,20 @@ def footprint(green_class, area, centre_distance, n=8, *, azimuth=0.0, **kwargs)
             Green, Footprint, EmpiricalGreen):
         raise TypeError(f"green_class must be a Green's function class that takes distance and azimuth "
                         f"(RayleighGreen, LambGreen); got {green_class!r}")
-    if isinstance(area, (tuple, list, np.ndarray)):
-        if len(area) != 2:
-            raise ValueError(f"area must be an area in m^2 or (length, width) in m; got {area!r}")
-        length = _number(area[0], "area[0] (length along x)", "m", minimum=0.0)
-        width = _number(area[1], "area[1] (width along z)", "m", minimum=0.0)
+    if isinstance(footprint_area, (tuple, list, np.ndarray)):
+        if len(footprint_area) != 2:
+            raise ValueError(f"footprint_area must be an footprint_area in m^2 or (length, width) in m; got {footprint_area!r}")
+        length = checks.number(footprint_area[0], "footprint_area[0] (length along x)", "m", above=0.0)
+        width = checks.number(footprint_area[1], "footprint_area[1] (width along z)", "m", above=0.0)
     else:
-        length = width = math.sqrt(_number(area, "area", "m^2", minimum=0.0))
+        length = width = math.sqrt(checks.number(footprint_area, "footprint_area", "m^2", above=0.0))
     counts = n if isinstance(n, (tuple, list)) else (n, n)
     if len(counts) != 2 or any(isinstance(c, (bool, np.bool_)) or not isinstance(c, numbers.Integral) or c < 1
                                for c in counts):
         raise ValueError(f"n must be an integer >= 1 or a pair of them (sub-areas along x, z); got {n!r}")
     nx, nz = int(counts[0]), int(counts[1])
-    centre_distance = _number(centre_distance, "centre_distance", "m", minimum=0.0)
-    azimuth = _number(azimuth, "azimuth", "degrees")
+    centre_distance = checks.number(centre_distance, "centre_distance", "m", above=0.0)
+    azimuth = checks.number(azimuth, "azimuth", "degrees")
     az = math.radians(azimuth)
     sx, sz = centre_distance * math.cos(az), centre_distance * math.sin(az)
     if abs(sx) <= length / 2 and abs(sz) <= width / 2:

@@ -13,7 +13,8 @@ import math
 
 import numpy as np
 
-from .base import Green, _dtft, _frequency, _motion, _number
+from .. import checks
+from .base import Green, _dtft, _frequency, _motion
 from .halfspace import _LAMB_MAX_CELLS, _LAMB_WINDOW, _HalfSpace
 from .rayleigh import RayleighGreen
 
@@ -92,15 +93,15 @@ class LambGreen(Green):
     """
 
     def __init__(self, distance, vp, vs, density, *, azimuth=0.0, oversampling=8.0):
-        self.distance = _number(distance, "distance", "m", minimum=0.0)
-        self.vs = _number(vs, "vs", "m/s", minimum=0.0)
-        self.vp = _number(vp, "vp", "m/s", minimum=0.0)
+        self.distance = checks.number(distance, "distance", "m", above=0.0)
+        self.vs = checks.number(vs, "vs", "m/s", above=0.0)
+        self.vp = checks.number(vp, "vp", "m/s", above=0.0)
         if self.vp < math.sqrt(2.0) * self.vs * (1.0 - 1e-12):
             raise ValueError(f"vp must be >= sqrt(2) vs = {math.sqrt(2.0) * self.vs:g} m/s (Poisson ratio >= 0, "
                              f"the range LambGreen supports); got vp = {self.vp:g} m/s")
-        self.density = _number(density, "density", "kg/m^3", minimum=0.0)
-        self.azimuth = _number(azimuth, "azimuth", "degrees")
-        self.oversampling = _number(oversampling, "oversampling", "(dimensionless)", minimum=2.0, strict=False)
+        self.density = checks.number(density, "density", "kg/m^3", above=0.0)
+        self.azimuth = checks.number(azimuth, "azimuth", "degrees")
+        self.oversampling = checks.number(oversampling, "oversampling", "(dimensionless)", at_least=2.0)
         self._space = _HalfSpace(self.vp, self.vs, self.density, self.distance)
 
     @property
@@ -170,7 +171,7 @@ class LambGreen(Green):
 
         Parameters and returns as :meth:`Green.last_arrival`.
         """
-        _number(max_frequency, "max_frequency", "Hz", minimum=0.0)
+        checks.number(max_frequency, "max_frequency", "Hz", above=0.0)
         return 4.0 * self.distance / self.rayleigh_velocity
 
     def step_response(self, time, motion="Z"):

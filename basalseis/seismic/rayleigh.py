@@ -18,7 +18,8 @@ import warnings
 import numpy as np
 import scipy.special
 
-from .base import ARRIVAL_ENERGY_FRACTION, MOTIONS, Green, _frequency, _motion, _number
+from .. import checks
+from .base import ARRIVAL_ENERGY_FRACTION, MOTIONS, Green, _frequency, _motion
 from .halfspace import _HalfSpace
 
 __all__ = [
@@ -69,7 +70,7 @@ def rayleigh_constants(poisson_ratio=DEFAULT_POISSON_RATIO):
         ``n_vertical`` (0.6204 for nu = 1/4), ``ellipticity`` (0.68125) and
         ``velocity_ratio`` c_R / v_s (0.9194), all dimensionless.
     """
-    nu = _number(poisson_ratio, "poisson_ratio", "(dimensionless)", minimum=0.0, strict=False, maximum=0.5)
+    nu = checks.number(poisson_ratio, "poisson_ratio", "(dimensionless)", at_least=0.0, below=0.5)
     return dict(_rayleigh_constants(nu))
 
 
@@ -227,38 +228,37 @@ class RayleighGreen(Green):
                  n_vertical=None, n_horizontal=None, *, ellipticity=None, poisson_ratio=DEFAULT_POISSON_RATIO,
                  azimuth=0.0, love_v0=None, love_xi=None, love_q0=None, love_eta=None, n_love=1.0,
                  law_max_frequency=None):
-        self.distance = _number(distance, "distance", "m", minimum=0.0)
-        self.v0 = _number(v0, "v0", "m/s", minimum=0.0)
-        self.xi = _number(xi, "xi", "(dimensionless)", minimum=-1.0)
-        self.q0 = _number(q0, "q0", "(dimensionless)", minimum=0.0, allow_inf=True)
-        self.eta = _number(eta, "eta", "(dimensionless)")
-        self.f0 = _number(f0, "f0", "Hz", minimum=0.0)
-        self.ground_density = _number(ground_density, "ground_density", "kg/m^3", minimum=0.0)
-        self.poisson_ratio = _number(poisson_ratio, "poisson_ratio", "(dimensionless)", minimum=0.0, strict=False,
-                                     maximum=0.5)
+        self.distance = checks.number(distance, "distance", "m", above=0.0)
+        self.v0 = checks.number(v0, "v0", "m/s", above=0.0)
+        self.xi = checks.number(xi, "xi", "(dimensionless)", above=-1.0)
+        self.q0 = checks.number(q0, "q0", "(dimensionless)", above=0.0, allow_inf=True)
+        self.eta = checks.number(eta, "eta", "(dimensionless)")
+        self.f0 = checks.number(f0, "f0", "Hz", above=0.0)
+        self.ground_density = checks.number(ground_density, "ground_density", "kg/m^3", above=0.0)
+        self.poisson_ratio = checks.number(poisson_ratio, "poisson_ratio", "(dimensionless)", at_least=0.0, below=0.5)
         half_space = dict(_rayleigh_constants(self.poisson_ratio))
         if n_vertical is None:
             n_vertical = half_space["n_vertical"]
-        self.n_vertical = _number(n_vertical, "n_vertical", "(dimensionless)", minimum=0.0, strict=False)
+        self.n_vertical = checks.number(n_vertical, "n_vertical", "(dimensionless)", at_least=0.0)
         if ellipticity is None:
             ellipticity = half_space["ellipticity"]
-        self.ellipticity = _number(ellipticity, "ellipticity", "(dimensionless H/V ratio)", minimum=0.0)
+        self.ellipticity = checks.number(ellipticity, "ellipticity", "(dimensionless H/V ratio)", above=0.0)
         if n_horizontal is None:
             n_horizontal = self.n_vertical * self.ellipticity
-        self.n_horizontal = _number(n_horizontal, "n_horizontal", "(dimensionless)", minimum=0.0, strict=False)
-        self.azimuth = _number(azimuth, "azimuth", "degrees")
-        self.love_v0 = None if love_v0 is None else _number(love_v0, "love_v0", "m/s", minimum=0.0)
-        self.love_xi = self.xi if love_xi is None else _number(love_xi, "love_xi", "(dimensionless)", minimum=-1.0)
-        self.love_q0 = self.q0 if love_q0 is None else _number(love_q0, "love_q0", "(dimensionless)", minimum=0.0,
-                                                                allow_inf=True)
-        self.love_eta = self.eta if love_eta is None else _number(love_eta, "love_eta", "(dimensionless)")
-        self.n_love = _number(n_love, "n_love", "(dimensionless)", minimum=0.0, strict=False)
+        self.n_horizontal = checks.number(n_horizontal, "n_horizontal", "(dimensionless)", at_least=0.0)
+        self.azimuth = checks.number(azimuth, "azimuth", "degrees")
+        self.love_v0 = None if love_v0 is None else checks.number(love_v0, "love_v0", "m/s", above=0.0)
+        self.love_xi = self.xi if love_xi is None else checks.number(love_xi, "love_xi", "(dimensionless)", above=-1.0)
+        self.love_q0 = self.q0 if love_q0 is None else \
+            checks.number(love_q0, "love_q0", "(dimensionless)", above=0.0, allow_inf=True)
+        self.love_eta = self.eta if love_eta is None else checks.number(love_eta, "love_eta", "(dimensionless)")
+        self.n_love = checks.number(n_love, "n_love", "(dimensionless)", at_least=0.0)
         if law_max_frequency is None:
             tops = [self.f0 * (v / LAW_MIN_PHASE_VELOCITY) ** (1.0 / x) if x > 0 else math.inf
                     for v, x in ((self.v0, self.xi), (self.love_v0, self.love_xi)) if v is not None]
             law_max_frequency = min(tops)
-        self.law_max_frequency = _number(law_max_frequency, "law_max_frequency", "Hz", minimum=0.0, strict=False,
-                                         allow_inf=True)
+        self.law_max_frequency = checks.number(law_max_frequency, "law_max_frequency", "Hz", at_least=0.0,
+                                               allow_inf=True)
         self._warned = False
 
     @property

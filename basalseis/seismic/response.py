@@ -70,10 +70,10 @@ References
 from __future__ import annotations
 
 import dataclasses
-import numbers
 import warnings
 
 import numpy as np
+from .. import checks
 
 __all__ = [
     "SENSORS",
@@ -87,16 +87,6 @@ __all__ = [
 ]
 
 _OUTPUTS = ("DISP", "VEL", "ACC")
-
-
-def _positive(value, name, unit):
-    """Return ``value`` as a float after checking it is a finite number > 0."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name} must be a real number in {unit}; got {value!r}")
-    value = float(value)
-    if not np.isfinite(value) or value <= 0.0:
-        raise ValueError(f"{name} must be a finite number > 0 {unit}; got {value!r}")
-    return value
 
 
 def _roots(values, name):
@@ -145,7 +135,7 @@ def normalization_factor(poles, zeros, frequency):
     ----------
     .. [1] SEED Reference Manual v2.4, blockette 53 and appendix C.
     """
-    fn = _positive(frequency, "frequency", "Hz")
+    fn = checks.positive(frequency, "frequency", "Hz")
     value = abs(complex(_paz_value(_roots(poles, "poles"), _roots(zeros, "zeros"), fn)))
     if value == 0.0 or not np.isfinite(value):
         raise ValueError(f"frequency {fn:g} Hz lies on a pole or zero; choose another normalisation frequency")
@@ -266,13 +256,13 @@ def geophone(natural_frequency, damping, generator_constant, *, normalization_fr
     ----------
     .. [1] Wielandt, E. (2012). Seismic sensors and their calibration. NMSOP-2, chapter 5.
     """
-    f0 = _positive(natural_frequency, "natural_frequency", "Hz")
-    h = _positive(damping, "damping", "(fraction of critical)")
+    f0 = checks.positive(natural_frequency, "natural_frequency", "Hz")
+    h = checks.positive(damping, "damping", "(fraction of critical)")
     if h >= 1.0:
         raise ValueError(f"damping must lie in (0, 1) for complex poles; got {h:g}")
-    gain = _positive(generator_constant, "generator_constant", "V/(m/s)")
-    fn = 10.0 * f0 if normalization_frequency is None else _positive(normalization_frequency,
-                                                                     "normalization_frequency", "Hz")
+    gain = checks.positive(generator_constant, "generator_constant", "V/(m/s)")
+    fn = 10.0 * f0 if normalization_frequency is None else \
+        checks.positive(normalization_frequency, "normalization_frequency", "Hz")
     omega0 = 2.0 * np.pi * f0
     root = omega0 * np.sqrt(1.0 - h * h)
     poles = (complex(-h * omega0, root), complex(-h * omega0, -root))
@@ -357,8 +347,8 @@ def paz_response(poles, zeros, sensitivity, normalization_frequency, *, digitize
 
     poles = _roots(poles, "poles")
     zeros = _roots(zeros, "zeros")
-    gain = _positive(sensitivity, "sensitivity", "V per input unit")
-    fn = _positive(normalization_frequency, "normalization_frequency", "Hz")
+    gain = checks.positive(sensitivity, "sensitivity", "V per input unit")
+    fn = checks.positive(normalization_frequency, "normalization_frequency", "Hz")
     if input_units not in ("M/S", "M", "M/S**2"):
         raise ValueError(f"input_units must be 'M/S', 'M' or 'M/S**2'; got {input_units!r}")
     a0 = normalization_factor(poles, zeros, fn)
@@ -369,10 +359,10 @@ def paz_response(poles, zeros, sensitivity, normalization_frequency, *, digitize
         input_units_description="ground motion", output_units_description="volts")]
     total, output_units = gain, "V"
     if digitizer_gain is not None:
-        counts = _positive(digitizer_gain, "digitizer_gain", "counts/V")
+        counts = checks.positive(digitizer_gain, "digitizer_gain", "counts/V")
         if sampling_rate is None:
             raise ValueError("sampling_rate (Hz) is required with a digitizer_gain")
-        rate = _positive(sampling_rate, "sampling_rate", "Hz")
+        rate = checks.positive(sampling_rate, "sampling_rate", "Hz")
         stages.append(CoefficientsTypeResponseStage(
             stage_sequence_number=2, stage_gain=counts, stage_gain_frequency=fn, input_units="V",
             output_units="COUNTS", cf_transfer_function_type="DIGITAL", numerator=[1.0], denominator=[],
@@ -510,8 +500,8 @@ def passband(response, fmax=None, *, fraction=2.0**-0.5, fmin=1e-4):
     import scipy.optimize
 
     resp = instrument_response(response)
-    high = 1000.0 if fmax is None else _positive(fmax, "fmax", "Hz")
-    low = _positive(fmin, "fmin", "Hz")
+    high = 1000.0 if fmax is None else checks.positive(fmax, "fmax", "Hz")
+    low = checks.positive(fmin, "fmin", "Hz")
     if not 0.0 < float(fraction) < 1.0:
         raise ValueError(f"fraction must lie in (0, 1); got {fraction!r}")
     if low >= high:

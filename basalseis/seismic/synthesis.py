@@ -82,15 +82,15 @@ import numpy as np
 import scipy.fft
 import xarray as xr
 
-from .. import __version__
-from ..analysis import spectra
+from .. import __version__, checks
+from ..analysis import records, spectra
 from . import response as _response
 from .base import PASSBAND_FRACTION, antialias_gain, response_end
 
 __all__ = [
     "OUTPUTS",
     "PASSBAND_FRACTION",
-    "PSD_UNITS",
+    "GROUND_PSD_UNITS",
     "UNITS",
     "band_code",
     "channel_code",
@@ -107,7 +107,8 @@ OUTPUTS = ("DISP", "VEL", "ACC", "COUNTS")
 #: UDUNITS strings of the outputs (COUNTS: the response's output unit).
 UNITS = {"DISP": "m", "VEL": "m s-1", "ACC": "m s-2", "COUNTS": "count"}
 #: UDUNITS strings of the one-sided PSDs of the outputs.
-PSD_UNITS = {"DISP": "m2 Hz-1", "VEL": "m2 s-2 Hz-1", "ACC": "m2 s-4 Hz-1", "COUNTS": "count2 Hz-1"}
+#: Units of a station's PSD per output (the force PSD's are ``spectra.PSD_UNITS``).
+GROUND_PSD_UNITS = {"DISP": "m2 Hz-1", "VEL": "m2 s-2 Hz-1", "ACC": "m2 s-4 Hz-1", "COUNTS": "count2 Hz-1"}
 _SEED_UNITS = {"DISP": "M", "VEL": "M/S", "ACC": "M/S**2"}
 _DERIVATIVE = {"DISP": 0, "VEL": 1, "ACC": 2}
 _MOTIONS = ("Z", "R", "T")
@@ -138,14 +139,14 @@ def _forces(force, sample_rate):
     given : tuple of str
         The component letters that were supplied.
     """
-    records = {}
+    series = {}
     if isinstance(force, xr.Dataset):
         present = [c for c in _COMPONENTS if f"force_{c}" in force.data_vars]
         if not present:
             raise ValueError(f"force: the Dataset has none of force_x, force_y, force_z; it has "
                              f"{sorted(map(str, force.data_vars))}")
         for c in present:
-            records[c], fs = spectra._resolve(force, sample_rate, c, name="force")
+            series[c], fs = records.force_series(force, sample_rate, c, name="force")
     elif isinstance(force, xr.DataArray):
         if "component" in force.dims:
             if force.ndim != 2:
@@ -156,10 +157,10 @@ def _forces(force, sample_rate):
             if not present:
                 raise ValueError(f"force: the DataArray's components {labels} include none of 'x', 'y', 'z'")
             for c in present:
-                records[c], fs = spectra._resolve(force, sample_rate, c, name="force")
+                series[c], fs = records.force_series(force, sample_rate, c, name="force")
         else:
             letter = _component_of_name(force.name) or "y"
-            records[letter], fs = spectra._resolve(force, sample_rate, name="force")
+            series[letter], fs = records.force_series(force, sample_rate, name="force")
     else:
         arr = np.asarray(force)
         if arr.dtype.kind not in "iuf":
@@ -167,23 +168,23 @@ def _forces(force, sample_rate):
         if sample_rate is None:
             raise ValueError("sample_rate is required (Hz, > 0) for a NumPy force array")
         if arr.ndim == 1:
-            records["y"], fs = spectra._resolve(arr, sample_rate, name="force")
+            series["y"], fs = records.force_series(arr, sample_rate, name="force")
         elif arr.ndim == 2 and arr.shape[1] == 3:
             for i, c in enumerate(_COMPONENTS):
-                records[c], fs = spectra._resolve(arr[:, i], sample_rate, name="force")
+                series[c], fs = records.force_series(arr[:, i], sample_rate, name="force")
         else:
             hint = " (transpose it: force.T)" if arr.ndim == 2 and arr.shape[0] == 3 else ""
             raise ValueError(f"force must have shape (n,) for force_y or (n, 3) for force_x, force_y, force_z "
                              f"(N); got shape {arr.shape}{hint}")
-    lengths = {c: r.size for c, r in records.items()}
+    lengths = {c: r.size for c, r in series.items()}
     if len(set(lengths.values())) != 1:
         raise ValueError(f"force: the components differ in length {lengths}")
     n = next(iter(lengths.values()))
     x = np.zeros((3, n))
     for i, c in enumerate(_COMPONENTS):
-        if c in records:
-            x[i] = records[c]
-    return x, fs, tuple(records)
+        if c in series:
+            x[i] = series[c]
+    return x, fs, tuple(series)
 
 
 def _check_green(green):
@@ -309,7 +310,7 @@ def band_code(sampling_rate, corner_period=None):
     .. [1] SEED Reference Manual v2.4, appendix A; FDSN Source Identifiers
        v1.0, "Band code".
     """
-    sr = spectra._check_positive(sampling_rate, "sampling_rate", "Hz")
+    sr = checks.positive(sampling_rate, "sampling_rate", "Hz")
     broadband = corner_period is None or float(corner_period) >= _BROADBAND_PERIOD
     for lower, wide, short in ((5000.0, "J", "J"), (1000.0, "F", "G"), (250.0, "C", "D"), (80.0, "H", "E"),
                                (10.0, "B", "S")):
@@ -527,7 +528,7 @@ def synthesize(force, sample_rate, green, response=None, output="VEL", network="
     _check_green(green)
     motions = _motions(components)
     output = _output(output, response)
-    sr = spectra._check_positive(sampling_rate, "sampling_rate", "Hz")
+    sr = checks.positive(sampling_rate, "sampling_rate", "Hz")
     if sr > fs * (1 + 1e-12):
         raise ValueError(f"sampling_rate ({sr:g} Hz) must not exceed the force's sample_rate ({fs:g} Hz)")
     _check_green_band(green, PASSBAND_FRACTION * 0.5 * sr, f"the trace's pass band at sampling_rate={sr:g} Hz")
@@ -884,7 +885,7 @@ def detectability(f, force_psd, green, sensor="geophone-5hz", *, sampling_rate=N
     resp = _response.instrument_response(sensor)
     if sampling_rate is None:
         sampling_rate = preset.sampling_rate if preset is not None else 250.0
-    sr = spectra._check_positive(sampling_rate, "sampling_rate", "Hz")
+    sr = checks.positive(sampling_rate, "sampling_rate", "Hz")
     low, _ = _response.passband(resp, fraction=band_fraction)
     high = PASSBAND_FRACTION * 0.5 * sr
     acc = ground_psd(freq, s, green, output="ACC", motion=motion)
@@ -1015,11 +1016,11 @@ def evolving_spectrogram(runs, footprint_area=4.0, *, green=None, response=None,
         offset += run.sizes["time"] / fs
         freq = np.asarray(spec["frequency"].values)
     values = np.concatenate(columns, axis=1)
-    units, long_name = spectra.PSD_UNITS, f"power spectral density of {spectra._component_name(component)}"
+    units, long_name = spectra.PSD_UNITS, f"power spectral density of {records.component_name(component)}"
     if green is not None:
         transfer_scale = ground_psd(freq, np.ones_like(freq), green, response=response, output=output, motion=motion)
         values = values * transfer_scale[:, None]
-        units = PSD_UNITS[output]
+        units = GROUND_PSD_UNITS[output]
         long_name = f"ground {output.lower()} PSD, {motion} channel"
     if violated:
         warnings.warn(upscale.UncorrelatedForcingWarning(
@@ -1046,3 +1047,12 @@ def evolving_spectrogram(runs, footprint_area=4.0, *, green=None, response=None,
                         f"footprint/plate area (Eq. P_sc)" + (f", through {_green_label(green)}" if green else "")),
         },
     )
+
+
+def __getattr__(name):
+    if name == "PSD_UNITS":  # the old name of GROUND_PSD_UNITS, for one release
+        from .._deprecation import warn_renamed
+
+        warn_renamed("basalseis.seismic.synthesis", "PSD_UNITS", "GROUND_PSD_UNITS", stacklevel=2)
+        return GROUND_PSD_UNITS
+    raise AttributeError(f"module 'basalseis.seismic.synthesis' has no attribute {name!r}")
