@@ -4,11 +4,19 @@
 ``sample_rate=`` as a keyword: it is handed on as ``sampling_rate`` with one
 warning per function and old name.  Passing both is a ``TypeError``.  The
 names are listed in ``docs/glossary.md``.
+
+Old keys of files (scene and sweep files) are renamed with :func:`rename_key`,
+which warns the same way; old attributes of records written by earlier
+releases are read without a warning (the file cannot be changed by its reader),
+:func:`sampling_rate_of` for the sampling rate.
 """
 import functools
 import warnings
 
-__all__ = ["renamed", "warn_renamed"]
+__all__ = ["renamed", "warn_renamed", "rename_key", "sampling_rate_of", "OLD_SAMPLING_RATE"]
+
+#: The old name of ``sampling_rate`` [Hz]: records, tables and files of earlier releases carry it.
+OLD_SAMPLING_RATE = "sample_rate"
 
 _warned = set()
 
@@ -41,3 +49,31 @@ def renamed(**old_to_new):
         call.__renamed__ = dict(old_to_new)
         return call
     return wrap
+
+
+def rename_key(document, old, new, where, stacklevel=2):
+    """``document`` (a dict) with its key ``old`` spelled ``new``, with one ``DeprecationWarning``.
+
+    Returns ``document`` itself when it lacks ``old``, else a new dict in the
+    same key order.  ``where`` names the file or table in the warning and errors;
+    ``stacklevel`` counts from the caller of this function (1), as in ``warnings.warn``.
+
+    Raises
+    ------
+    ValueError
+        ``document`` holds both ``old`` and ``new``.
+    """
+    if old not in document:
+        return document
+    if new in document:
+        raise ValueError(f"{where}: give {new!r} only, not also its old name {old!r}")
+    warn_renamed(where, old, new, stacklevel=stacklevel + 1)
+    return {(new if key == old else key): value for key, value in document.items()}
+
+
+def sampling_rate_of(attrs, default=None):
+    """The sampling rate [Hz] in a record's attributes: ``sampling_rate``, else the old
+    ``sample_rate`` of records written by earlier releases, else ``default``."""
+    if "sampling_rate" in attrs:
+        return attrs["sampling_rate"]
+    return attrs.get(OLD_SAMPLING_RATE, default)

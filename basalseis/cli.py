@@ -102,11 +102,11 @@ def _demo(args):
           f"= {global_i:.3g}), dt = t_col / {cell.dt_factor:g}; at most {max_blocks} strain unit(s) to "
           f"steady state, then {duration:g} s at {rate / 1e3:g} kHz, coarse-grained")
     _notes(caught)
-    wrote("scene", write_scene(cell, out / "scene.toml", run={"duration": duration, "sample_rate": rate}))
+    wrote("scene", write_scene(cell, out / "scene.toml", run={"duration": duration, "sampling_rate": rate}))
     t0 = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        ds = simulate(cell, duration=duration, sample_rate=rate, max_blocks=max_blocks, rheology=True,
+        ds = simulate(cell, duration=duration, sampling_rate=rate, max_blocks=max_blocks, rheology=True,
                       progress=sys.stderr.isatty())
         rh = rheology(ds)
     i_cg, i_err = float(rh["inertial_number"]), float(rh["inertial_number_stderr"])
@@ -201,31 +201,31 @@ def _run(args):
 
     try:
         scene, run = read_run(args.scene)
-        flags = {"duration": args.duration, "sample_rate": args.sample_rate,
+        flags = {"duration": args.duration, "sampling_rate": args.sampling_rate,
                  "sampling": args.sampling}
         run.update({k: v for k, v in flags.items() if v is not None})
         if args.out is not None:
             run["out"] = args.out
         run.setdefault("out", Path(args.scene).with_suffix(".nc").name)
         defaults = inspect.signature(simulate).parameters
-        for key in ("duration", "sample_rate", "sampling"):
+        for key in ("duration", "sampling_rate", "sampling"):
             run.setdefault(key, defaults[key].default)
         check_run(run, source="command line")
     except (OSError, ValueError) as exc:
         args.parser.exit(2, f"basalseis run: error: {exc}\n")
 
     out = os.fspath(run["out"])
-    duration, sample_rate = run["duration"], run["sample_rate"]
+    duration, sampling_rate = run["duration"], run["sampling_rate"]
     print(f"basalseis run: {scene.kind} from {args.scene}, d = {scene.diameter:g} m, "
           f"{scene.size[0]} d x {scene.size[1]} d x {scene.height:g} d, {scene.n_grains} grains")
-    print(f"  recording {duration:g} s at {sample_rate:g} Hz "
+    print(f"  recording {duration:g} s at {sampling_rate:g} Hz "
           f"({run['sampling']}) to {out}"
           f"{' (resuming)' if args.resume else ''}")
     again = f"basalseis run {args.scene} --resume" + (f" -o {args.out}" if args.out is not None else "")
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("default")  # show each warning (small domain, steady state) once
-            ds = simulate(scene, duration=duration, sample_rate=sample_rate, out=out,
+            ds = simulate(scene, duration=duration, sampling_rate=sampling_rate, out=out,
                           progress=not args.no_progress, resume=args.resume, overwrite=args.overwrite,
                           sampling=run["sampling"])
     except KeyboardInterrupt:
@@ -243,6 +243,20 @@ def _run(args):
           f"mu_w = {ds.attrs.get('mu_w', float('nan')):.4g}; {steady}")
     print(f"  written to {os.path.abspath(out)}")
     return 0
+
+
+class _RenamedFlag(argparse.Action):
+    """An old spelling of a flag (``new``): stores into the same place, with a DeprecationWarning
+    printed to stderr.  Hidden from ``--help`` (``help=argparse.SUPPRESS``)."""
+
+    def __init__(self, option_strings, dest, new, **kwargs):
+        super().__init__(option_strings, dest, **kwargs)
+        self.new = new
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"{parser.prog}: DeprecationWarning: {option_string} is now called {self.new}; the old name "
+              f"goes in a later release", file=sys.stderr)
+        setattr(namespace, self.dest, values)
 
 
 def _positive_float(text):
@@ -295,6 +309,8 @@ def _synth(args):
 
     import xarray as xr
 
+    from ._deprecation import sampling_rate_of
+
     out, paths = _station_outputs(args, "synth", "")
     try:
         from .seismic import response as seismic_response
@@ -323,7 +339,7 @@ def _synth(args):
                 for k, c in enumerate(c for c in present if c != "y"):
                     fields[f"force_{c}"] = field_force(ds, args.footprint, seed=args.seed + offset * (k + 1),
                                                        component=c)
-            force = xr.Dataset(fields, attrs={"sample_rate": float(ds.attrs["sample_rate"])})
+            force = xr.Dataset(fields, attrs={"sampling_rate": float(sampling_rate_of(ds.attrs))})
         from .seismic.green import RayleighGreen
 
         green = RayleighGreen(distance=args.distance, azimuth=args.azimuth)
@@ -454,8 +470,8 @@ def _passing(args):
     return 0
 
 
-def main(argv=None):
-    """Entry point of the ``basalseis`` console script."""
+def _parser():
+    """The ``basalseis`` argument parser, its sub-commands included."""
     parser = argparse.ArgumentParser(
         prog="basalseis",
         description="Granular-flow physics to seismology: DEM basal forces, spectra and "
@@ -487,8 +503,10 @@ def main(argv=None):
                     "override the file's [run] table; without either, 1 s at 100 kHz.")
     run.add_argument("scene", help="scene file (TOML)")
     run.add_argument("--duration", type=float, metavar="S", help="length of the record [s]")
-    run.add_argument("--sample-rate", type=float, metavar="HZ",
+    run.add_argument("--sampling-rate", type=float, metavar="HZ",
                      help="sampling rate of the force plate [Hz]")
+    run.add_argument("--sample-rate", type=float, dest="sampling_rate", action=_RenamedFlag,
+                     new="--sampling-rate", help=argparse.SUPPRESS)
     run.add_argument("--sampling", choices=("instantaneous", "mean"),
                      help="force at each sample instant (default) or its interval mean")
     run.add_argument("-o", "--out", metavar="FILE.nc",
@@ -601,6 +619,12 @@ def main(argv=None):
     passing.add_argument("--overwrite", action="store_true",
                          help="replace the files of an earlier run with the same codes in -o")
     passing.set_defaults(func=_passing, parser=passing)
+    return parser
+
+
+def main(argv=None):
+    """Entry point of the ``basalseis`` console script."""
+    parser = _parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()

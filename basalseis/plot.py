@@ -8,7 +8,8 @@ labelled ``long name [units]``.
 
 ``runs`` is a list of run Datasets (see :mod:`basalseis.analysis.spectra`) or of
 dicts with the same content: a force array under ``"force_y"`` (or the
-requested component, or ``"force"``), and scalars ``"sample_rate"`` (Hz),
+requested component, or ``"force"``), and scalars ``"sampling_rate"`` (Hz;
+``"sample_rate"``, the old name, is still read),
 optionally ``"inertial_number"``, ``"diameter"`` (m) and ``"label"``.
 
 References
@@ -205,7 +206,7 @@ def spectrogram(record, *, ax=None, figsize=(7.0, 4.0), **spectrogram_options):
     figsize : tuple of float
         Size of a new Figure (inch).
     **spectrogram_options
-        ``sample_rate`` (Hz), ``segment_duration`` (s), ``overlap``,
+        ``sampling_rate`` (Hz), ``segment_duration`` (s), ``overlap``,
         ``window``, ``component`` for :func:`basalseis.analysis.spectra.spectrogram`.
 
     Returns
@@ -310,7 +311,7 @@ def evolving_spectrogram(record, footprint_area=4.0, *, regime_boundaries=REGIME
     ----------
     record : xarray.DataArray or sequence of xarray.Dataset
         A result of :func:`basalseis.seismic.evolving_spectrogram`, or the
-        steady runs (attrs ``sample_rate``, ``plate_area``,
+        steady runs (attrs ``sampling_rate``, ``plate_area``,
         ``inertial_number``) passed to it with ``footprint_area`` and
         ``options``.
     footprint_area : float

@@ -112,6 +112,10 @@ def _message(error, root_schema, root):
         keys = ", ".join(repr(k) for k in extra)
         return (f"unknown key{'s' if len(extra) > 1 else ''} {keys}{where} "
                 f"(allowed: {', '.join(allowed)})")
+    if kind == "anyOf" and all(set(b) == {"required"} for b in error.validator_value):
+        # one of several keys, e.g. a name and its old spelling: name the first, then the others
+        keys = [", ".join(repr(k) for k in b["required"]) for b in error.validator_value]
+        return f"{loc + ': ' if loc else ''}missing key {keys[0]} (or {' or '.join(keys[1:])})"
     if kind == "required":
         missing = [k for k in error.validator_value if k not in error.instance]
         keys = ", ".join(repr(k) for k in missing)
@@ -190,7 +194,8 @@ def validate_dataset(ds):
     """Check a force-plate record against ``data_schemas/run_dataset.schema.json``.
 
     Checks the variables, their dimensions, ``units`` and ``long_name``, and
-    the global attributes a record must carry (``sample_rate`` [Hz],
+    the global attributes a record must carry (``sampling_rate`` [Hz], or
+    ``sample_rate``, its old name, in records of earlier releases,
     ``plate_area`` [m^2], ``diameter`` [m], ``kn`` [N m^-1], ``density``
     [kg m^-3], ``scene``, ``sampling``, ``steps_per_sample``, ``dt`` [s]).
     The data themselves are not read.

@@ -40,14 +40,14 @@ RATE = 6.7e6
 SETTLE = 0.3
 
 
-def cost(scene, duration, sample_rate, max_blocks):
+def cost(scene, duration, sampling_rate, max_blocks):
     """(min, max) simulated seconds and wall seconds on one core for one run."""
     from basalseis.scenes.simulation import steps_per_sample
 
     d = scene.diameter
     strain = scene.height * d / scene.wall_velocity if getattr(scene, "wall_velocity", 0) else math.sqrt(
         scene.height * d / 9.81)
-    dt = 1.0 / (sample_rate * steps_per_sample(scene, sample_rate))
+    dt = 1.0 / (sampling_rate * steps_per_sample(scene, sampling_rate))
     particles = scene.n_grains + 2.2 * scene.size[0] * scene.size[1]
     simulated = [SETTLE + blocks * strain + duration for blocks in (min(2, max_blocks), max_blocks)]
     return simulated, [s / dt * particles / RATE for s in simulated]
@@ -79,13 +79,13 @@ def main():
     for path in args.sweep:
         settings = sweeps.read_sweep(path)
         store, cells = settings.pop("store"), settings.pop("scenes")
-        duration, rate = settings.get("duration", 1.0), settings.get("sample_rate", 100e3)
+        duration, rate = settings.get("duration", 1.0), settings.get("sampling_rate", 100e3)
         max_blocks = settings.get("max_blocks", 20)
         print(f"{len(cells)} runs from {path} into {store}")
         for cell in cells:
             simulated, wall = cost(cell, duration, rate, max_blocks)
             total = [t + w for t, w in zip(total, wall)]
-            record = {k: v for k, v in settings.items() if k not in ("duration", "sample_rate", "retries")}
+            record = {k: v for k, v in settings.items() if k not in ("duration", "sampling_rate", "retries")}
             print(f"  {sweeps.run_id(cell, duration, rate, **record)}: {simulated[0]:.2f} to "
                   f"{simulated[1]:.2f} s simulated, {wall[0] / 3600:.2f} to {wall[1] / 3600:.2f} core-hours")
         plans.append((path, store, cells, settings, duration, rate))

@@ -81,12 +81,12 @@ def with_other_components(table, runs):
     rise as f^2 or faster below the bed's modes; F_x carries no such constraint. The
     seed's "total force" names no component, so both are measured.
     """
-    from basalseis.analysis import spectra
+    from basalseis.analysis import records, spectra
 
     slope_x, slope_mag = [], []
     for rid in table["run"].values:
         ds = runs[str(rid)]
-        fs = float(ds.attrs["sample_rate"])
+        fs = float(records.sampling_rate_of(ds.attrs))
         fx, fy, fz = (ds[f"force_{c}"].values for c in "xyz")
         slope_x.append(spectra.spectral_slope(fx, fs, fmax=100.0)[0])
         slope_mag.append(spectra.spectral_slope(np.sqrt(fx ** 2 + fy ** 2 + fz ** 2), fs, fmax=100.0)[0])
@@ -286,7 +286,8 @@ def main(argv=None):
     from basalseis.regimes import table as regime_table, sweep
 
     rows_path = Path(args.rows)
-    old = xr.load_dataset(rows_path) if rows_path.exists() else None
+    # rows of earlier releases hold sample_rate: current_names makes it sampling_rate, so that merge keeps it
+    old = regime_table.current_names(xr.load_dataset(rows_path)) if rows_path.exists() else None
     if args.run:
         run_missing(args.sweep, args.run, set() if old is None else set(map(str, old["run"].values)),
                     args.workers)
@@ -325,8 +326,8 @@ def run_missing(sweep_file, store, done, workers):
     settings = sweep.read_sweep(sweep_file)
     scenes = settings.pop("scenes")
     settings.pop("store")
-    record = {k: v for k, v in settings.items() if k not in ("duration", "sample_rate", "retries")}
-    todo = [c for c in scenes if sweep.run_id(c, settings.get("duration", 1.0), settings.get("sample_rate", 100e3),
+    record = {k: v for k, v in settings.items() if k not in ("duration", "sampling_rate", "retries")}
+    todo = [c for c in scenes if sweep.run_id(c, settings.get("duration", 1.0), settings.get("sampling_rate", 100e3),
                                               **record) not in done]
     print(f"{len(scenes) - len(todo)} of {len(scenes)} runs have rows already; running {len(todo)} into {store}",
           file=sys.stderr)

@@ -45,7 +45,7 @@ import xarray as xr
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from basalseis.analysis import rheology, upscale  # noqa: E402
+from basalseis.analysis import records, rheology, upscale  # noqa: E402
 
 FIGURE = ROOT / "docs/validation/upscaling.png"
 BANDS = [(10 ** (k / 2), 10 ** ((k + 1) / 2)) for k in range(2, 8)]  # 10 Hz - 10 kHz, half decades
@@ -85,7 +85,7 @@ def welch(x, fs, nperseg):
 def analyse(path, segment, blocks):
     ds = xr.open_dataset(path)
     d = float(ds.attrs["diameter"])
-    fs = float(ds.attrs["sample_rate"])
+    fs = float(records.sampling_rate_of(ds.attrs))  # either name: records of earlier releases
     size = int(np.atleast_1d(ds.attrs["size"])[0])
     nx = int(ds.sizes["tile_x"])
     nperseg = int(round(segment * fs))

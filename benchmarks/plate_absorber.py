@@ -70,7 +70,7 @@ def chute(duration):
     """The chute: no top plate, so no coherent compression mode."""
     scene = scenes.inclined_chute(size=(8, 8), height=20, angle=20.0, seed=0)
     start = time.time()
-    ds = simulate(scene, duration=duration, sample_rate=RATE, max_blocks=4)
+    ds = simulate(scene, duration=duration, sampling_rate=RATE, max_blocks=4)
     ratio, peak = _peak_over_median(ds["force_y"].values)
     print(f"chute 8x8x20 d at 20 degrees: steady {ds.attrs['steady']}, {time.time() - start:.0f} s "
           f"wall; force PSD peak {peak:.0f} Hz at {ratio:.1f}x the 200 Hz - 2 kHz median")

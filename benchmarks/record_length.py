@@ -62,7 +62,7 @@ def record(inertial_number, duration, dt_factor, max_blocks):
     start = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", scenes.SmallDomainWarning)
-        ds = simulate(cell, duration=duration, sample_rate=100e3, out=path, max_blocks=max_blocks,
+        ds = simulate(cell, duration=duration, sampling_rate=100e3, out=path, max_blocks=max_blocks,
                       chunk_duration=0.05, progress=True)
     ds.attrs["benchmark_wall_time"] = time.perf_counter() - start
     ds.to_netcdf(path + ".tmp")

@@ -32,7 +32,7 @@ PRESSURE = 2000.0
 SIZES = {"small": ((8, 8), 10), "seed": ((40, 40), 20)}
 
 
-def measure(size, height, record, warmup, inertial=1e-2, sample_rate=100e3):
+def measure(size, height, record, warmup, inertial=1e-2, sampling_rate=100e3):
     velocity = inertial * math.sqrt(PRESSURE / 1050.0) * height
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", scenes.SmallDomainWarning)
@@ -43,11 +43,11 @@ def measure(size, height, record, warmup, inertial=1e-2, sample_rate=100e3):
     top = scenes.add_top_plate(cell, sim, info)
     sim.set_top_plate(top, velocity_x=cell.wall_velocity, pressure=cell.pressure,
                       mass=len(top) * cell.material.mass)
-    n_per = steps_per_sample(cell, sample_rate)
-    sim.set_timestep(1.0 / (sample_rate * n_per))
+    n_per = steps_per_sample(cell, sampling_rate)
+    sim.set_timestep(1.0 / (sampling_rate * n_per))
     sim.run(duration=warmup)
     prepare = time.perf_counter() - start
-    n_samples = int(round(record * sample_rate))
+    n_samples = int(round(record * sampling_rate))
     start = time.perf_counter()
     sim.record(n_samples, n_per)
     wall = time.perf_counter() - start

@@ -58,7 +58,7 @@ def _run(force, fs):
     import xarray as xr
 
     return xr.Dataset({"force_y": ("time", force, {"units": "N", "long_name": "basal force, y component"})},
-                      attrs={"sample_rate": fs, "plate_area": 0.04})
+                      attrs={"sampling_rate": fs, "plate_area": 0.04})
 
 
 if __name__ == "__main__":

@@ -40,10 +40,10 @@ RHO_S = 1050.0
 FLUIDS = {"dry": None, "water": Fluid.preset("water"), "viscous": Fluid.preset("viscous")}
 
 
-def run(fluid_name, inertial, record, dt_factor, store, d=0.005, sample_rate=100e3):
+def run(fluid_name, inertial, record, dt_factor, store, d=0.005, sampling_rate=100e3):
     size, height = (8, 8), 10
     velocity = inertial * math.sqrt(PRESSURE / RHO_S) * height
-    tag = "" if d == 0.005 else f"_d{d:g}_fs{sample_rate:g}"
+    tag = "" if d == 0.005 else f"_d{d:g}_fs{sampling_rate:g}"
     path = os.path.join(store, f"submerged_{fluid_name}_I{inertial:g}_T{record:g}_dt{dt_factor:g}"
                                f"{tag}.nc")
     with warnings.catch_warnings():
@@ -58,7 +58,7 @@ def run(fluid_name, inertial, record, dt_factor, store, d=0.005, sample_rate=100
         start = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            ds = simulate(cell, duration=record, sample_rate=sample_rate, max_blocks=8)
+            ds = simulate(cell, duration=record, sampling_rate=sampling_rate, max_blocks=8)
         total = time.perf_counter() - start
         # the recording's share: the last `record` seconds at the recording step
         wall = total * record / (record + ds.attrs["record_start"])
@@ -95,7 +95,8 @@ def main():
     parser.add_argument("--dt-factor", type=float, default=10.0)
     parser.add_argument("--store", default="/tmp/basalseis-bench")
     parser.add_argument("--diameter", type=float, default=0.005, help="grain diameter (m)")
-    parser.add_argument("--sample-rate", type=float, default=100e3, help="force-plate rate (Hz)")
+    parser.add_argument("--sampling-rate", "--sample-rate", type=float, default=100e3, dest="sampling_rate",
+                        help="force-plate rate (Hz); --sample-rate is its old name")
     args = parser.parse_args()
     print("| I | fluid | St | I_v | steady | <F_y>/(PA + W') | Lambda | f_mean (Hz) | f_c (Hz) | "
           "wall s per sim s | Mparticle-steps/s | cost / dry |")
@@ -104,7 +105,7 @@ def main():
         dry_cost = None
         for name in args.fluids:
             r = run(name, inertial, args.record, args.dt_factor, args.store, args.diameter,
-                    args.sample_rate)
+                    args.sampling_rate)
             if name == "dry":
                 dry_cost = r["wall_per_s"]
             ratio = r["wall_per_s"] / dry_cost if dry_cost else math.nan

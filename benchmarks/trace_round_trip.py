@@ -75,7 +75,7 @@ def main():
                 warnings.simplefilter("ignore", UncorrelatedForcingWarning)
                 field = field_force(ds, args.footprint, seed=0)
                 for name, distance, rate, band in stations:
-                    samples = int(field.sizes["time"] * rate / float(ds.attrs["sample_rate"]))
+                    samples = int(field.sizes["time"] * rate / float(field.attrs["sampling_rate"]))
                     if samples < 32:
                         print(f"| {rid} | {d * 1e3:g} | {true_i:.3g} | {name} ({distance:g} m, "
                               f"{rate:g} Hz) | - | - | - | - | record too short: {samples} samples |")

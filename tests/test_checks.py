@@ -72,7 +72,7 @@ def test_the_library_checks_speak_the_same_way():
         shear_cell(pressure=-1.0)
     with pytest.raises(ValueError, match=r"distance must be a finite number > 0 m; got 0"):
         RayleighGreen(distance=0.0)
-    with pytest.raises(ValueError, match=r"sample_rate must be a finite number > 0 Hz; got -5"):
+    with pytest.raises(ValueError, match=r"sampling_rate must be a finite number > 0 Hz; got -5"):
         spectra.psd(np.ones(16), -5.0)
 
 
@@ -92,6 +92,6 @@ def test_force_series_reads_a_dataset_a_dataarray_and_an_array():
         records.force_series(ds, 500.0)
     with pytest.raises(ValueError, match="component: the Dataset has no variable 'force_q'"):
         records.force_series(ds, None, component="force_q")
-    with pytest.raises(ValueError, match="sample_rate is required"):
+    with pytest.raises(ValueError, match="sampling_rate is required"):
         records.force_series(x, None)
     assert records.component_name("z") == "force_z" and records.component_letter("force_z") == "z"

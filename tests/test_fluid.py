@@ -337,7 +337,7 @@ def test_submerged_cell_at_rest_records_pressure_and_buoyant_weight():
                       material=mat, dt_factor=10, seed=2, fluid=WATER)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        ds = basalseis.simulate(cell, duration=0.2, sample_rate=10e3)
+        ds = basalseis.simulate(cell, duration=0.2, sampling_rate=10e3)
     late = ds.isel(time=slice(ds.sizes["time"] // 2, None))
     height = late["top_plate_height"].values
     assert abs(height[-1] - height[0]) < 0.02 * cell.diameter, "the bed is still consolidating"
@@ -485,7 +485,7 @@ def test_viscous_liquid_damps_the_force_of_small_grains():
                           dt_factor=10, seed=0, fluid=fluid)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            ds = basalseis.simulate(cell, duration=0.02, sample_rate=1e6, max_blocks=2)
+            ds = basalseis.simulate(cell, duration=0.02, sampling_rate=1e6, max_blocks=2)
         f, p = spectra.psd(ds["force_y"], method="welch", segment_duration=0.005)
         band = (f >= 1e3) & (f < 3e4)
         power[name] = p[band].sum() / float(ds["force_y"].mean()) ** 2

@@ -26,7 +26,7 @@ from basalseis.scenes.scenefile import write_scene
 from basalseis.scenes import SmallDomainWarning, shear_cell
 from basalseis.scenes.simulation import SteadyStateWarning, simulate
 
-OPTIONS = dict(duration=0.002, sample_rate=100e3, chunk_duration=0.001, max_blocks=1)
+OPTIONS = dict(duration=0.002, sampling_rate=100e3, chunk_duration=0.001, max_blocks=1)
 
 
 def _cell(**overrides):
@@ -125,10 +125,10 @@ def test_resume_with_another_scene_is_refused(finished, tmp_path, change, named)
         simulate(_cell(**change), out=out, resume=True, **OPTIONS)
 
 
-def test_resume_with_another_sample_rate_is_refused(finished, tmp_path):
+def test_resume_with_another_sampling_rate_is_refused(finished, tmp_path):
     out = _copy(finished, tmp_path)
-    with pytest.raises(ValueError, match="sample_rate"):
-        simulate(_cell(), out=out, resume=True, **{**OPTIONS, "sample_rate": 50e3})
+    with pytest.raises(ValueError, match="sampling_rate"):
+        simulate(_cell(), out=out, resume=True, **{**OPTIONS, "sampling_rate": 50e3})
     with pytest.raises(ValueError, match="sampling"):
         simulate(_cell(), out=out, resume=True, sampling="mean", **OPTIONS)
 
@@ -201,7 +201,7 @@ def test_kill_inside_a_chunk_write_resumes_to_the_same_bits(finished, tmp_path):
         simulation._append = dying_append
         warnings.simplefilter("ignore")
         cell = shear_cell(size=(8, 8), height=10, wall_velocity=5.0, seed=1, dt_factor=10)
-        simulation.simulate(cell, out={str(out)!r}, duration=0.002, sample_rate=100e3,
+        simulation.simulate(cell, out={str(out)!r}, duration=0.002, sampling_rate=100e3,
                             chunk_duration=0.001, max_blocks=1)
     """)
     done = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True, timeout=900)
@@ -292,7 +292,7 @@ def test_zero_mean_noise_into_fluctuation_warns():
         spectra.fluctuation(100.0 + 10.0 * rng.standard_normal(4096), 1000.0, fmin=1.0)
 
 
-def test_explicit_sample_rate_must_match_the_time_coordinate():
+def test_explicit_sampling_rate_must_match_the_time_coordinate():
     import xarray as xr
 
     da = xr.DataArray(np.random.default_rng(0).standard_normal(1000) + 10, dims="time",

@@ -51,7 +51,7 @@ def run(inertial, seed, d=0.005, n=2**16):
     area = (8 * d) ** 2
     mean = P * area
     x *= math.sqrt(lam) * mean / x.std()
-    attrs = dict(sample_rate=fs, diameter=d, kn=2e8 * d, density=RHO, plate_area=area, scene="shear_cell",
+    attrs = dict(sampling_rate=fs, diameter=d, kn=2e8 * d, density=RHO, plate_area=area, scene="shear_cell",
                  wall_velocity=inertial * HEIGHT * math.sqrt(P / RHO), pressure=P, height=float(HEIGHT),
                  seed=seed, inertial_number=inertial, steady=1, material_restitution=0.6,
                  material_friction=0.53)
@@ -114,7 +114,7 @@ def test_band_metrics_reproduce_the_seed_metrics(table):
     members', worst where few periodogram bins fall in a log bin)."""
     for i in (0, 37, 62, 99):
         row = table.isel(run=[i])
-        nyquist = float(row["sample_rate"][0]) / 2
+        nyquist = float(row["sampling_rate"][0]) / 2
         lam = regime_table.band_metrics(row, (float(row["fluctuation_fmin"][0]), nyquist))
         assert float(lam["fluctuation"][0]) == pytest.approx(float(row["fluctuation"][0]), rel=1e-6)
         full = regime_table.band_metrics(row, (0.0, nyquist))
@@ -288,7 +288,7 @@ def test_area_scaling_of_lambda(table):
 # --------------------------------------------------------------------------
 def _trace(ds, green, output="COUNTS", footprint_runs=None):
     force = ds["force_y"].values if footprint_runs is None else sum(r["force_y"].values for r in footprint_runs)
-    st = seismic.synthesize(force, ds.attrs["sample_rate"], green, response="geophone-5hz", output=output,
+    st = seismic.synthesize(force, ds.attrs["sampling_rate"], green, response="geophone-5hz", output=output,
                             sampling_rate=250.0)
     return st, seismic.inventory(st)
 
@@ -308,7 +308,7 @@ def test_from_trace_recovers_the_band_limited_force_psd(table, green):
                                  table=table, window="boxcar")
     n_in = (plates[0].sizes["time"] // 160) * 160  # synthesize keeps whole blocks of 40 kHz / 250 Hz
     total = sum(r["force_y"].values[:n_in] for r in plates)
-    f, p = spectra.psd(total, plates[0].attrs["sample_rate"])
+    f, p = spectra.psd(total, plates[0].attrs["sampling_rate"])
     k0 = int(round(10 * np.log10(table["frequency_lower"].values[0])))
     expected = regime_table._bin_psd(f, p / 4, k0, table.sizes["frequency"], 10)[0]
     sel = np.isin(table["frequency"].values, est.psd["frequency"].values)
@@ -414,7 +414,7 @@ def test_a_real_sweep_store_tabulates(tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         with distributed.Client(processes=False, n_workers=1, threads_per_worker=1, dashboard_address=":0") as c:
-            basalseis.regimes.sweep.sweep([cell], tmp_path / "store", client=c, duration=0.01, sample_rate=10e3, max_blocks=1,
+            basalseis.regimes.sweep.sweep([cell], tmp_path / "store", client=c, duration=0.01, sampling_rate=10e3, max_blocks=1,
                             rheology=True, progress=False, errors="warn")
         tab = regime_table.build_table(tmp_path / "store", include_unsteady=True)
     assert tab.sizes["run"] == 1 and tab["inertial_number_source"].values[0] == "rheology"
@@ -489,7 +489,7 @@ def test_shipped_table_round_trip_on_new_dem_runs(velocity):
         warnings.simplefilter("ignore", basalseis.scenes.simulation.SteadyStateWarning)
         cell = scenes.shear_cell(0.005, wall_velocity=velocity, pressure=2000.0, size=(8, 8), height=10,
                                  seed=2, dt_factor=10.0)
-        ds = basalseis.simulate(cell, duration=0.2, sample_rate=100e3, max_blocks=3, rheology=True,
+        ds = basalseis.simulate(cell, duration=0.2, sampling_rate=100e3, max_blocks=3, rheology=True,
                                 progress=False)
     true_i = float(basalseis.analysis.rheology.rheology(ds)["inertial_number"])
     truth = regime_table.regime_of(true_i)
@@ -623,7 +623,7 @@ def chute_run(inertial, seed):
     fluct = ds["force_y"].values - mean
     d = ds.attrs["diameter"]
     tau = spectra.particle_timescale(d, 2e8 * d, RHO)
-    fs = ds.attrs["sample_rate"]
+    fs = ds.attrs["sampling_rate"]
     fc = 1.35 * 6000.0 * inertial**0.8 * TAU5 / tau
     rng = np.random.default_rng([seed, 99, int(round(1e6 * math.log10(inertial) + 1e7))])
     n = fluct.size

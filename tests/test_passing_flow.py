@@ -171,7 +171,7 @@ def test_flow_force_psd_from_a_run():
     fs, n, area = 10e3, 2 ** 16, 0.0016
     rng = np.random.default_rng(4)
     run = xr.Dataset({"force_y": ("time", 3.7 + 0.2 * rng.standard_normal(n))},
-                     attrs={"sample_rate": fs, "plate_area": area, "inertial_number": 0.2})
+                     attrs={"sampling_rate": fs, "plate_area": area, "inertial_number": 0.2})
     out = flow_force_psd(np.array([10.0, 100.0, 1000.0]), run=run)
     # log bins at 1 kHz hold ~1500 periodogram bins: 2.6 % scatter; at 100 Hz ~150 (8 %); 10 Hz, 1 bin: skip it
     np.testing.assert_allclose(out.values[1:], 2 * 0.04 / fs / area, rtol=0.3)

@@ -22,11 +22,11 @@ def run(seed, mean=10.0, sigma=1.0, n=4096, **attrs):
     force = mean + sigma * rng.standard_normal(n)
     return xr.Dataset({"force_y": ("time", force, {"units": "N", "long_name": "basal normal force"})},
                       coords={"time": ("time", np.arange(n) / FS, {"units": "s"})},
-                      attrs={"sample_rate": FS, **attrs})
+                      attrs={"sampling_rate": FS, **attrs})
 
 
 def test_psd_draws_each_run():
-    runs = [run(0, label="slow"), {"force_y": run(1).force_y.values, "sample_rate": FS, "label": "fast"}]
+    runs = [run(0, label="slow"), {"force_y": run(1).force_y.values, "sampling_rate": FS, "label": "fast"}]
     fig = plot.psd(runs)
     ax = fig.axes[0]
     lines = ax.get_lines()

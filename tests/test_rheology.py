@@ -428,7 +428,7 @@ def cell_run(tmp_path_factory):
     cell = shear_cell(size=(8, 8), height=10, wall_velocity=2.0, pressure=20e3, seed=3,
                       dt_factor=10)
     out = tmp_path_factory.mktemp("rheo") / "run.nc"
-    options = dict(sample_rate=20e3, out=out, chunk_duration=0.01, rheology=True,
+    options = dict(sampling_rate=20e3, out=out, chunk_duration=0.01, rheology=True,
                    rheology_interval=4e-4, max_blocks=4)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SteadyStateWarning)
@@ -573,7 +573,7 @@ def sweep_run(velocity, runup, strains, monkeypatch):
     block = cell.height * D / velocity
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SteadyStateWarning)
-        ds = simulate(cell, duration=strains * block, sample_rate=10e3,
+        ds = simulate(cell, duration=strains * block, sampling_rate=10e3,
                       max_blocks=runup, rheology=True,
                       # the whole run-up: without the momentum balance the stationarity test
                       # passed after 3 blocks at 18.5 m/s and recorded a flow still at I = 0.14

@@ -61,7 +61,7 @@ def test_round_trip_shear_cell(tmp_path):
 def test_round_trip_chute_with_run(tmp_path):
     chute = scenes.inclined_chute(diameter=0.005, angle=22.25, size=(8, 10), height=21,
                                   seed=7, destabilise_angle=33.0)
-    run = {"duration": 0.25, "sample_rate": 50e3, "out": "chute.nc", "sampling": "mean"}
+    run = {"duration": 0.25, "sampling_rate": 50e3, "out": "chute.nc", "sampling": "mean"}
     path = scenefile.write_scene(chute, tmp_path / "chute.toml", run=run)
     back, options = scenefile.read_run(path)
     assert back == chute
@@ -109,7 +109,7 @@ def test_seed_examples_match_the_seed():
     assert chute == scenes.inclined_chute(diameter=0.005, angle=25.0, size=(40, 40), height=20)
     small, run = scenefile.read_run(SCENES / "small_shear_cell.toml")
     assert (small.size, small.height, small.wall_velocity) == ((8, 8), 10.0, 2.0)
-    assert run["duration"] == 0.01 and run["sample_rate"] == 100e3
+    assert run["duration"] == 0.01 and run["sampling_rate"] == 100e3
     small_chute = scenefile.read_scene(SCENES / "small_chute.toml")
     assert (small_chute.size, small_chute.height, small_chute.angle) == ((8, 8), 20.0, 25.0)
 
@@ -159,7 +159,7 @@ def test_key_of_the_other_kind(tmp_path):
     (_cell().replace("[8, 8]", "[8, 4]"), r"size\[1\]"),
     (_cell(wall_velocity='"fast"'), "wall_velocity"),
     (_cell() + "[material]\nrestitution = 1.5\n", r"material\.restitution"),
-    (_cell() + "[run]\nsample_rate = 0.0\n", r"run\.sample_rate"),
+    (_cell() + "[run]\nsampling_rate = 0.0\n", r"run\.sampling_rate"),
     (_cell() + "[run]\nsampling = 'median'\n", r"run\.sampling"),
 ])
 def test_out_of_range_names_the_parameter(tmp_path, text, key):

@@ -53,7 +53,7 @@ def small_run(tmp_path_factory):
     """A small dry shear cell (8 d x 8 d x 10 d, I ~ 0.1), steady, 0.2 s at 100 kHz."""
     cell = shear_cell(size=(8, 8), height=10, wall_velocity=2.0, seed=3)
     out = tmp_path_factory.mktemp("run") / "run.nc"
-    ds = simulate(cell, duration=0.2, sample_rate=100e3, out=out, chunk_duration=0.01)
+    ds = simulate(cell, duration=0.2, sampling_rate=100e3, out=out, chunk_duration=0.01)
     return cell, ds, out
 
 
@@ -311,11 +311,11 @@ def test_resume_reproduces_uninterrupted_record(tmp_path):
         warnings.simplefilter("always")  # small domain, perhaps not steady
         cell = shear_cell(size=(8, 8), height=10, wall_velocity=4.0, seed=3, dt_factor=10,
                           plate_absorber=0.2)  # the absorber's state travels too
-        full = simulate(cell, duration=0.02, sample_rate=100e3, out=tmp_path / "full.nc",
+        full = simulate(cell, duration=0.02, sampling_rate=100e3, out=tmp_path / "full.nc",
                         chunk_duration=0.005, max_blocks=2)
         out = tmp_path / "part.nc"
-        simulate(cell, duration=0.01, sample_rate=100e3, out=out, chunk_duration=0.005, max_blocks=2)
-        resumed = simulate(cell, duration=0.02, sample_rate=100e3, out=out, chunk_duration=0.005,
+        simulate(cell, duration=0.01, sampling_rate=100e3, out=out, chunk_duration=0.005, max_blocks=2)
+        resumed = simulate(cell, duration=0.02, sampling_rate=100e3, out=out, chunk_duration=0.005,
                            resume=True, max_blocks=2)
     np.testing.assert_array_equal(resumed["force_y"].values, full["force_y"].values)
     np.testing.assert_array_equal(resumed["force_tiles"].values, full["force_tiles"].values)
@@ -357,7 +357,7 @@ def test_run_up_resumes_from_its_checkpoint(tmp_path, monkeypatch, kill_at):
 
     cell = shear_cell(size=(8, 8), height=10, wall_velocity=5.0, seed=1, dt_factor=10,
                       plate_absorber=0.2)
-    options = dict(duration=0.002, sample_rate=100e3, chunk_duration=0.001, max_blocks=2)
+    options = dict(duration=0.002, sampling_rate=100e3, chunk_duration=0.001, max_blocks=2)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SteadyStateWarning)
         full = simulate(cell, out=tmp_path / "full.nc", **options)
@@ -534,7 +534,7 @@ def test_steady_chute_force_balance():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SmallDomainWarning)
         chute = inclined_chute(size=(8, 8), height=20, angle=21.0, seed=1, dt_factor=20)
-    ds = simulate(chute, duration=0.5, sample_rate=2e3, max_blocks=4)
+    ds = simulate(chute, duration=0.5, sampling_rate=2e3, max_blocks=4)
     theta = np.radians(21.0)
     weight = ds.attrs["n_grains"] * chute.material.mass * 9.81
     fx, fy = float(ds["force_x"].mean()), float(ds["force_y"].mean())
@@ -561,7 +561,7 @@ def test_run_up_killed_while_settling_resumes_to_the_same_bits(tmp_path, monkeyp
     import basalseis.scenes.runup as run_up
 
     cell = shear_cell(size=(8, 8), height=10, wall_velocity=5.0, seed=1, dt_factor=10)
-    options = dict(duration=0.002, sample_rate=100e3, chunk_duration=0.001, max_blocks=1)
+    options = dict(duration=0.002, sampling_rate=100e3, chunk_duration=0.001, max_blocks=1)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SteadyStateWarning)
         full = simulate(cell, out=tmp_path / "full.nc", **options)

@@ -28,7 +28,7 @@ def _record(n=N, tiles=TILES):
               "component": ("component", np.array(["x", "y", "z"])),
               "tile_x": ("tile_x", np.arange(tiles[0])),
               "tile_z": ("tile_z", np.arange(tiles[1]))}
-    attrs = {"sample_rate": 1e5, "plate_area": 0.0016, "diameter": 0.005, "kn": 1e6,
+    attrs = {"sampling_rate": 1e5, "plate_area": 0.0016, "diameter": 0.005, "kn": 1e6,
              "density": 1050.0, "scene": "shear_cell", "sampling": "instantaneous",
              "steps_per_sample": np.int64(3), "dt": 1.0 / 3e5, "size": np.array([8, 8]),
              "mu_w": 0.4}

@@ -19,7 +19,7 @@ from basalseis.analysis import spectra
 FS = 1000.0  # Hz, sampling rate of the synthetic records
 
 
-def make_run(force_y, sample_rate=FS, **attrs):
+def make_run(force_y, sampling_rate=FS, **attrs):
     """A minimal run Dataset following the project's run convention."""
     n = len(force_y)
     force_y = np.asarray(force_y, dtype=float)
@@ -29,14 +29,14 @@ def make_run(force_y, sample_rate=FS, **attrs):
     }
     return xr.Dataset(
         variables,
-        coords={"time": ("time", np.arange(n) / sample_rate, {"units": "s", "long_name": "time"})},
-        attrs={"sample_rate": sample_rate, "plate_area": 0.04, "diameter": 5e-3, **attrs},
+        coords={"time": ("time", np.arange(n) / sampling_rate, {"units": "s", "long_name": "time"})},
+        attrs={"sampling_rate": sampling_rate, "plate_area": 0.04, "diameter": 5e-3, **attrs},
     )
 
 
-def ornstein_uhlenbeck(n, tau, sample_rate, rng, sigma=1.0):
+def ornstein_uhlenbeck(n, tau, sampling_rate, rng, sigma=1.0):
     """Exact discretisation of an OU process (AR(1), stationary start)."""
-    a = math.exp(-1.0 / (sample_rate * tau))
+    a = math.exp(-1.0 / (sampling_rate * tau))
     noise = rng.normal(0.0, sigma * math.sqrt(1.0 - a * a), n)
     x, _ = scipy.signal.lfilter([1.0], [1.0, -a], noise, zi=[a * rng.normal(0.0, sigma)])
     return x
@@ -89,7 +89,7 @@ def test_all_input_types_agree():
     x = 50.0 + rng.normal(size=1024)
     ds = make_run(x)
     da = ds["force_y"]
-    da_attrs = xr.DataArray(x, dims="time", attrs={"sample_rate": FS})
+    da_attrs = xr.DataArray(x, dims="time", attrs={"sampling_rate": FS})
     ref = spectra.psd(x, FS)[1]
     for record in (ds, da_attrs):  # sample rate from Dataset / DataArray attrs: identical bits
         np.testing.assert_array_equal(spectra.psd(record)[1], ref)
@@ -305,14 +305,14 @@ GOOD = 10.0 + np.random.default_rng(9).normal(size=256)
 
 
 @pytest.mark.parametrize("rate", [-1.0, 0.0, float("nan"), float("inf")])
-def test_bad_sample_rate_value(rate):
-    with pytest.raises(ValueError, match="sample_rate"):
+def test_bad_sampling_rate_value(rate):
+    with pytest.raises(ValueError, match="sampling_rate"):
         spectra.psd(GOOD, rate)
 
 
 @pytest.mark.parametrize("rate", ["1000", True, None])
-def test_bad_sample_rate_type(rate):
-    with pytest.raises((TypeError, ValueError), match="sample_rate"):
+def test_bad_sampling_rate_type(rate):
+    with pytest.raises((TypeError, ValueError), match="sampling_rate"):
         spectra.psd(GOOD, rate)
 
 
@@ -337,8 +337,8 @@ def test_bad_sample_rate_type(rate):
         (lambda: spectra.fluctuation(GOOD, FS, windw="hann"), TypeError, "windw"),
         (lambda: spectra.mean_frequency(np.full(64, 3.0), FS), ValueError, "fluctuate"),
         (lambda: spectra.psd(make_run(GOOD), component="force_w"), ValueError, "component"),
-        (lambda: spectra.psd(make_run(GOOD).assign_attrs(sample_rate=-5.0)), ValueError, "sample_rate"),
-        (lambda: spectra.psd(xr.DataArray(GOOD, dims="time")), ValueError, "sample_rate"),
+        (lambda: spectra.psd(make_run(GOOD).assign_attrs(sampling_rate=-5.0)), ValueError, "sampling_rate"),
+        (lambda: spectra.psd(xr.DataArray(GOOD, dims="time")), ValueError, "sampling_rate"),
         (lambda: spectra.fmin_for_diameter(-5e-3), ValueError, "diameter"),
         (lambda: spectra.particle_timescale(0.0, 1e6, 2500.0), ValueError, "diameter"),
         (lambda: spectra.particle_timescale(5e-3, -1.0, 2500.0), ValueError, "kn"),
@@ -354,10 +354,10 @@ def test_bad_input(call, error, match):
         call()
 
 
-def test_dataset_without_sample_rate_needs_one():
+def test_dataset_without_sampling_rate_needs_one():
     ds = make_run(GOOD).drop_vars("time")
-    del ds.attrs["sample_rate"]
-    with pytest.raises(ValueError, match="sample_rate"):
+    del ds.attrs["sampling_rate"]
+    with pytest.raises(ValueError, match="sampling_rate"):
         spectra.psd(ds)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
@@ -457,7 +457,7 @@ def dem_records():
         for inertial in (1e-2, 1e-1):
             velocity = inertial * math.sqrt(2000.0 / 1050.0) * 10
             cell = scenes.shear_cell(size=(8, 8), height=10, wall_velocity=velocity, seed=1, dt_factor=10)
-            runs[inertial] = simulate(cell, duration=0.05, sample_rate=100e3, max_blocks=2)
+            runs[inertial] = simulate(cell, duration=0.05, sampling_rate=100e3, max_blocks=2)
     return runs
 
 

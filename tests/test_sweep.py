@@ -35,11 +35,11 @@ from basalseis.errors import SimulationError  # noqa: E402
 pytestmark = [pytest.mark.filterwarnings("ignore::basalseis.scenes.SmallDomainWarning"),
               pytest.mark.filterwarnings("ignore::basalseis.scenes.simulation.SteadyStateWarning")]
 
-RECORD = {"duration": 0.002, "sample_rate": 10e3, "max_blocks": 1}
+RECORD = {"duration": 0.002, "sampling_rate": 10e3, "max_blocks": 1}
 SWEEP_FILE = """
 store = "store"
 duration = 0.002
-sample_rate = 10e3
+sampling_rate = 10e3
 max_blocks = 1
 
 [grid]
@@ -172,7 +172,7 @@ def test_unfinished_run_resumes_from_its_checkpoint(tmp_path, inprocess):
     # samples and the checkpoint written after them (a record's attributes do not hold its
     # duration, so the 1-ms run's file is the 2-ms run's first chunk)
     partial = store / (rid + sweeps.PARTIAL)
-    simulation.simulate(scene, duration=0.001, sample_rate=10e3, max_blocks=1, out=partial)
+    simulation.simulate(scene, duration=0.001, sampling_rate=10e3, max_blocks=1, out=partial)
     assert sweeps.plan([scene], store, **RECORD)["status"].values.tolist() == ["partial"]
 
     runs = sweeps.sweep([scene], store, client=inprocess, chunk_duration=0.001, progress=False,
@@ -233,7 +233,7 @@ class _FakeSimulate:
     def __init__(self, blow_up=(), flaky=()):
         self.blow_up, self.flaky, self.calls = set(blow_up), set(flaky), []
 
-    def __call__(self, scene, duration, sample_rate, out=None, resume=False, **options):
+    def __call__(self, scene, duration, sampling_rate, out=None, resume=False, **options):
         self.calls.append(scene.seed)
         if scene.seed in self.blow_up:
             raise SimulationError(f"seed {scene.seed} blew up")
@@ -265,7 +265,7 @@ def test_a_second_attempt_on_a_run_waits_for_the_first(tmp_path):
 
     def attempt():
         result.update(sweeps._execute(scene, os.fspath(final), RECORD["duration"],
-                                      RECORD["sample_rate"], options))
+                                      RECORD["sampling_rate"], options))
 
     with open(store / (rid + ".lock"), "a") as held:
         fcntl.flock(held.fileno(), fcntl.LOCK_EX)
@@ -341,7 +341,7 @@ def test_run_ids_are_stable_and_name_the_record():
     # a dry cell hashes without its fluid (None), a free plate without its absorber (0):
     # ids from before scenes held fluids or plates absorbers stand
     dry = {k: v for k, v in _cell(0).to_dict().items() if k not in ("fluid", "plate_absorber")}
-    assert rid == "shear_cell-v1-p500-s0-" + sweeps._digest(
+    assert rid == "shear_cell-v1-p500-s0-" + sweeps._digest(  # the rate is hashed under its old name
         {"scene": dry, "duration": 0.002, "sample_rate": 10e3, "options": record})
     # pinned: a change of the hashing would make every existing store run again (a change
     # of a scene default changes the ids too, as it should: the records change)
@@ -350,13 +350,13 @@ def test_run_ids_are_stable_and_name_the_record():
                            "duration": 0.002, "options": {"sampling": "mean"}}) == PINNED
     assert sweeps._digest({"a": [1, 2.0], "b": 3}) == sweeps._digest({"b": 3.0, "a": [1.0, 2]})
     assert sweeps.run_id(_cell(0, wall_velocity=1, pressure=500), duration=0.002,
-                         sample_rate=10000, max_blocks=1, sampling="instantaneous") == rid
+                         sampling_rate=10000, max_blocks=1, sampling="instantaneous") == rid
     assert sweeps.run_id(_cell(0), chunk_duration=0.001, **RECORD) == rid
     assert sweeps.run_id(_cell(0), rheology=False, rheology_interval=1.0, **RECORD) == rid
     assert sweeps.run_id(_cell(0), min_blocks=1, **RECORD) == rid  # the default: ids from before it stand
     others = {sweeps.run_id(_cell(1), **RECORD),
               sweeps.run_id(_cell(0), **{**RECORD, "duration": 0.003}),
-              sweeps.run_id(_cell(0), **{**RECORD, "sample_rate": 20e3}),
+              sweeps.run_id(_cell(0), **{**RECORD, "sampling_rate": 20e3}),
               sweeps.run_id(_cell(0), sampling="mean", **RECORD),
               sweeps.run_id(_cell(0), rheology=True, **RECORD),
               sweeps.run_id(_cell(0, plate_absorber=0.2), **RECORD),
@@ -395,7 +395,7 @@ def test_a_stored_run_keeps_its_id():
     (lambda s: sweeps.sweep([], s, **RECORD), ValueError, "empty"),
     (lambda s: sweeps.sweep([_cell(0), "cell.toml"], s, **RECORD), TypeError, r"scenes\[1\]"),
     (lambda s: sweeps.sweep([_cell(0)], s, duration=0.0), ValueError, "duration"),
-    (lambda s: sweeps.sweep([_cell(0)], s, duration=1e-5, sample_rate=10e3), ValueError,
+    (lambda s: sweeps.sweep([_cell(0)], s, duration=1e-5, sampling_rate=10e3), ValueError,
      "no sample"),
 ])
 def test_bad_arguments_fail_before_anything_runs(tmp_path, call, error, match):
@@ -441,7 +441,7 @@ def test_read_sweep_scenes_grid_and_files(tmp_path):
     path.write_text("""
         store = "../runs"
         duration = 0.002
-        sample_rate = 10e3
+        sampling_rate = 10e3
         retries = 1
         scenes = ["../cell.toml", {file = "../cell.toml", seed = 7, material = {friction = 0.3}},
                   {kind = "inclined_chute", size = [8, 8], height = 20, angle = 22.0}]
@@ -454,7 +454,7 @@ def test_read_sweep_scenes_grid_and_files(tmp_path):
     read = sweeps.read_sweep(path)
     assert read["store"] == str(tmp_path / "sub" / ".." / "runs")
     assert {k: v for k, v in read.items() if k not in ("scenes", "store")} == \
-        {"duration": 0.002, "sample_rate": 10e3, "retries": 1}
+        {"duration": 0.002, "sampling_rate": 10e3, "retries": 1}
     got = read["scenes"]
     assert len(got) == 3 + 4
     assert got[0] == scenes.shear_cell(size=(8, 8), height=10, pressure=500.0,
@@ -476,7 +476,7 @@ def test_read_sweep_scenes_grid_and_files(tmp_path):
     ('duration = 1.0\nscenes = ["c.toml"]', "missing key 'store'"),
     ('store = "s"\nmax_blocks = 0\nscenes = ["c.toml"]', "max_blocks = 0 must be >= 1"),
     ('store = "s"\nduration = inf\nscenes = ["c.toml"]', "duration = inf must be finite"),
-    ('store = "s"\nduration = 1e-6\nsample_rate = 1e3\nscenes = ["c.toml"]', "no sample"),
+    ('store = "s"\nduration = 1e-6\nsampling_rate = 1e3\nscenes = ["c.toml"]', "no sample"),
     ('store = "s"', "no runs"),
     ('store = "s"\nscenes = [3]', r"scenes\[0\] = 3 must be of type"),
     ('store = "s"\nscenes = ["c.toml", {file = "c.toml", wall_velocty = 2.0}]',

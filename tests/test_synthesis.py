@@ -85,7 +85,7 @@ def make_run(n=20000, fs=100e3, seed=0, plate_area=0.04, **attrs):
     data = {f"force_{c}": ("time", m + s * rng.normal(size=n), {"units": "N"})
             for c, m, s in (("x", 2.0, 0.3), ("y", 10.0, 1.0), ("z", 0.0, 0.2))}
     return xr.Dataset(data, coords={"time": ("time", (1 + np.arange(n)) / fs, {"units": "s"})},
-                      attrs={"sample_rate": fs, "plate_area": plate_area, **attrs})
+                      attrs={"sampling_rate": fs, "plate_area": plate_area, **attrs})
 
 
 # --------------------------------------------------------------------------
@@ -214,7 +214,7 @@ def test_inputs_dataset_dataarray_array_agree():
     assert np.allclose(synthesize(bare, None, green)[0].data, from_ds, rtol=1e-9)
     # a DataArray with a component dimension
     stacked = xr.DataArray(array, dims=("time", "component"), coords={"component": ["x", "y", "z"]},
-                           attrs={"sample_rate": 100e3})
+                           attrs={"sampling_rate": 100e3})
     assert np.array_equal(synthesize(stacked, None, green)[0].data, from_ds)
     # a field force (1-D DataArray named field_force_y) is the normal component
     with warnings.catch_warnings():
@@ -346,7 +346,7 @@ def test_bad_inputs_give_clear_errors():
         synthesize(np.r_[force[:-1], np.nan], 100e3, green)
     with pytest.raises(ValueError, match="components"):
         synthesize(force, 100e3, green, components="ZZ")
-    with pytest.raises(ValueError, match="sample_rate is required"):
+    with pytest.raises(ValueError, match="force_sampling_rate is required"):
         synthesize(force, None, green)
     with pytest.raises(ValueError, match="shorter than one resampling block of 3126535 samples"):
         synthesize(force, 100e3, green, sampling_rate=100e3 / math.pi)  # 100 kHz / 31831 Hz = 3126535 / 995207

@@ -53,7 +53,7 @@ def _synthetic_run(inertial, seed, d=0.005, n=2**14, fs=100e3):
     area, pressure = (8 * d) ** 2, 2000.0
     mean = pressure * area
     x *= math.sqrt(lam) * mean / x.std()
-    attrs = dict(sample_rate=fs, diameter=d, kn=2e8 * d, density=1050.0, plate_area=area, scene="shear_cell",
+    attrs = dict(sampling_rate=fs, diameter=d, kn=2e8 * d, density=1050.0, plate_area=area, scene="shear_cell",
                  wall_velocity=inertial * 10 * math.sqrt(pressure / 1050.0), pressure=pressure, height=10.0,
                  seed=seed, inertial_number=inertial, steady=1, material_restitution=0.6,
                  material_friction=0.53)

@@ -27,7 +27,7 @@ def ar1(n, a, rng, size=None):
     return x
 
 
-def make_run(force_y, tiles=None, sample_rate=FS, plate_area=PLATE, **attrs):
+def make_run(force_y, tiles=None, sampling_rate=FS, plate_area=PLATE, **attrs):
     """Run Dataset by the project's convention; tiles: (time, tile_x, tile_z) of force_y."""
     force_y = np.asarray(force_y, dtype=float)
     n = force_y.size
@@ -41,9 +41,9 @@ def make_run(force_y, tiles=None, sample_rate=FS, plate_area=PLATE, **attrs):
                                     {"units": "N", "long_name": "basal force on each tile"})
     return xr.Dataset(
         variables,
-        coords={"time": ("time", np.arange(n) / sample_rate, {"units": "s", "long_name": "time"}),
+        coords={"time": ("time", np.arange(n) / sampling_rate, {"units": "s", "long_name": "time"}),
                 "component": ["x", "y", "z"]},
-        attrs={"sample_rate": sample_rate, "plate_area": plate_area, "diameter": 5e-3, **attrs},
+        attrs={"sampling_rate": sampling_rate, "plate_area": plate_area, "diameter": 5e-3, **attrs},
     )
 
 
@@ -258,7 +258,7 @@ RUN = make_run(10.0 + np.random.default_rng(17).normal(size=256),
         (lambda: upscale.field_force(RUN, 4.0, method="magic"), ValueError, "method"),
         (lambda: upscale.field_force(RUN, 4.0, component="force_w"), ValueError, "component"),
         (lambda: upscale.field_force(np.ones(10), 4.0), TypeError, "ds"),
-        (lambda: upscale.field_force(RUN.assign_attrs(sample_rate=-1.0), 4.0), ValueError, "sample_rate"),
+        (lambda: upscale.field_force(RUN.assign_attrs(sampling_rate=-1.0), 4.0), ValueError, "sampling_rate"),
         (lambda: upscale.field_force([RUN, RUN.assign_attrs(plate_area=1.0)], 4.0), ValueError, "plate_area"),
         (lambda: upscale.field_force(RUN.assign_attrs(inertial_number=-1.0), 4.0), ValueError, "inertial_number"),
         (lambda: upscale.plate_size_effect(RUN.drop_vars("force_tiles")), ValueError, "force_tiles"),
@@ -276,9 +276,9 @@ def test_bad_input(call, error, match):
 def test_missing_attrs_are_named():
     bare = RUN.copy()
     bare.attrs = {}
-    with pytest.raises(ValueError, match="plate_area|sample_rate"):
+    with pytest.raises(ValueError, match="plate_area|sampling_rate"):
         upscale.field_force(bare, 4.0)
-    with pytest.raises(ValueError, match="sample_rate"):
+    with pytest.raises(ValueError, match="sampling_rate"):
         upscale.plate_size_effect(bare)
 
 
@@ -559,7 +559,7 @@ COH = upscale.tile_coherence(tile_run(np.random.default_rng(37).normal(size=(512
         (lambda: upscale.tile_coherence(RUN, segment_duration=0.05, blocks=1), ValueError, "blocks"),
         (lambda: upscale.tile_coherence(RUN, segment_duration=0.05, blocks=2.0), TypeError, "blocks"),
         (lambda: upscale.tile_coherence(RUN, periodic="yes"), TypeError, "periodic"),
-        (lambda: upscale.tile_coherence(xr.Dataset(RUN.data_vars).assign_attrs(sample_rate=FS)), ValueError,
+        (lambda: upscale.tile_coherence(xr.Dataset(RUN.data_vars).assign_attrs(sampling_rate=FS)), ValueError,
          "spacing"),
         (lambda: upscale.fit_coherence(RUN), TypeError, "coherence"),
         (lambda: upscale.fit_coherence(COH, fmin=1e4), ValueError, "fmin"),

@@ -86,7 +86,7 @@ duration, max_blocks = (0.01, 1) if args.quick else (0.5, 3)   # s, strain units
 start = time.perf_counter()
 with warnings.catch_warnings(record=True) as caught:
     warnings.simplefilter("always", basalseis.scenes.simulation.SteadyStateWarning)
-    ds = basalseis.simulate(cell, duration=duration, sample_rate=100e3, max_blocks=max_blocks,
+    ds = basalseis.simulate(cell, duration=duration, sampling_rate=100e3, max_blocks=max_blocks,
                             rheology=True)
 wall = time.perf_counter() - start
 steady = "steady" if ds.attrs["steady"] else "not steady by the 5 % test"

@@ -32,7 +32,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from basalseis.analysis import spectra  # noqa: E402
+from basalseis.analysis import records, spectra  # noqa: E402
 
 parser = argparse.ArgumentParser(description="Spectra of the basal force, and Lambda")
 parser.add_argument("--quick", action="store_true", help="quick mode (tests)")
@@ -45,7 +45,7 @@ if not record.exists():
     subprocess.run([sys.executable, str(tutorial02), "--out", str(record)]
                    + (["--quick"] if args.quick else []), check=True)
 ds = xr.load_dataset(record)
-fs = ds.attrs["sample_rate"]
+fs = records.sampling_rate_of(ds.attrs)  # attrs["sampling_rate"]; "sample_rate" in older records
 d = ds.attrs["diameter"]
 print(f"record: {record}, {ds.sizes['time']} samples at {fs / 1e3:g} kHz "
       f"({ds.sizes['time'] / fs:g} s), {d * 1e3:g} mm grains, wall velocity {ds.attrs['wall_velocity']:g} m/s")

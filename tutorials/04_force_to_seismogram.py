@@ -44,7 +44,7 @@ import obspy  # noqa: E402
 import xarray as xr  # noqa: E402
 
 from basalseis import plot, seismic  # noqa: E402
-from basalseis.analysis import spectra, upscale
+from basalseis.analysis import records, spectra, upscale
 from basalseis.seismic.green import RayleighGreen  # noqa: E402
 from basalseis.seismic.response import SENSORS, instrument_response  # noqa: E402
 
@@ -64,13 +64,14 @@ if args.record or not args.quick:
         print(f"{record} not found: running {tutorial02.name} first")
         subprocess.run([sys.executable, str(tutorial02), "--out", str(record)], check=True)
     ds = xr.load_dataset(record)
-    length = ds.sizes["time"] / ds.attrs["sample_rate"]
+    fs = records.sampling_rate_of(ds.attrs)  # attrs["sampling_rate"]; "sample_rate" in older records
+    length = ds.sizes["time"] / fs
     if length * RATE < 64:
         print(f"{record} holds {length:g} s: {length * RATE:.0f} samples at {RATE:g} Hz, too few; "
               f"using the synthetic stand-in")
         ds = None
     else:
-        print(f"force record: {record}, {length:g} s at {ds.attrs['sample_rate'] / 1e3:g} kHz, "
+        print(f"force record: {record}, {length:g} s at {fs / 1e3:g} kHz, "
               f"plate {ds.attrs['plate_area']:.3g} m^2")
 if ds is None:
     fs, n, area = 10e3, 20000, 0.0016                   # Hz, samples (2 s), m^2 (8 d x 8 d of 5 mm)
@@ -81,7 +82,7 @@ if ds is None:
     force = mean_load + 2.0 * noise / noise.std()
     ds = xr.Dataset({"force_y": ("time", force, {"units": "N"})},
                     coords={"time": ("time", np.arange(n) / fs, {"units": "s"})},
-                    attrs={"sample_rate": fs, "plate_area": area, "diameter": 0.005})
+                    attrs={"sampling_rate": fs, "plate_area": area, "diameter": 0.005})
     print(f"synthetic stand-in: {n / fs:g} s at {fs / 1e3:g} kHz, <F> = {mean_load:.4g} N, "
           f"rms {float(ds['force_y'].std()):.3g} N, plate {area:.3g} m^2")
 

@@ -37,7 +37,7 @@ import xarray as xr  # noqa: E402
 import basalseis  # noqa: E402
 from basalseis import plot, seismic  # noqa: E402
 from basalseis.regimes import table as regime_table
-from basalseis.analysis import spectra, upscale
+from basalseis.analysis import records, spectra, upscale
 from basalseis.seismic.green import RayleighGreen  # noqa: E402
 
 parser = argparse.ArgumentParser(description="Inferring the regime of a record")
@@ -53,7 +53,7 @@ if not record.exists():
                    + (["--quick"] if args.quick else []), check=True)
 ds = xr.load_dataset(record)
 d, kn, rho = ds.attrs["diameter"], ds.attrs["kn"], ds.attrs["density"]
-length = ds.sizes["time"] / ds.attrs["sample_rate"]
+length = ds.sizes["time"] / records.sampling_rate_of(ds.attrs)  # "sample_rate" in older records
 
 # %% [markdown]
 # ## The observation

@@ -107,7 +107,7 @@ with warnings.catch_warnings():
     begun = time.perf_counter()
     ds = basalseis.simulate(cell, duration=duration, out=out, max_blocks=max_blocks, resume=True)
 print(f"resumed in {time.perf_counter() - begun:.1f} s: {ds.sizes['time']} samples at "
-      f"{ds.attrs['sample_rate']:g} Hz, record started at t = {ds.attrs['record_start']:.4g} s "
+      f"{ds.attrs['sampling_rate']:g} Hz, record started at t = {ds.attrs['record_start']:.4g} s "
       f"after {ds.attrs['steady_blocks']} blocks (steady: {bool(ds.attrs['steady'])})")
 print(f"mean basal normal force {float(ds['force_y'].mean()):.4g} N; "
       f"run-up checkpoint left: {runup.exists()}")

@@ -9,8 +9,10 @@ a user has at hand and turns it into ``(x, sampling_rate)`` here:
 * an :class:`xarray.DataArray`, with a ``component`` dimension or without;
 * a plain 1-D array, with the sampling rate given.
 
-The sampling rate comes from the argument, else the ``sample_rate`` attribute,
-else a uniform ``time`` coordinate; an explicit rate must agree with the
+The sampling rate comes from the argument, else the ``sampling_rate`` attribute
+(or ``sample_rate``, its old name, in records written by earlier releases),
+else a uniform ``time`` coordinate (:func:`sampling_rate_of` reads the
+attribute of either name); an explicit rate must agree with the
 coordinate (1e-6 relative).  The series must be 1-D, real, finite and at
 least 4 samples long; each failure is a ``TypeError`` or ``ValueError`` that
 names the parameter.
@@ -21,8 +23,9 @@ import numpy as np
 import xarray as xr
 
 from .. import checks
+from .._deprecation import renamed, sampling_rate_of
 
-__all__ = ["force_series", "component_name", "component_letter", "sampling_rate_from_time"]
+__all__ = ["force_series", "component_name", "component_letter", "sampling_rate_of", "sampling_rate_from_time"]
 
 
 def component_name(component):
@@ -59,14 +62,15 @@ def sampling_rate_from_time(da):
     return dt.size / float(np.sum(dt))  # the mean step rounds least
 
 
-def _check_rate_against_time(sample_rate, da):
-    """An explicit ``sample_rate`` must agree with a uniform time coordinate (1e-6 relative)."""
+def _check_rate_against_time(sampling_rate, da):
+    """An explicit ``sampling_rate`` must agree with a uniform time coordinate (1e-6 relative)."""
     from_time = sampling_rate_from_time(da)
-    if from_time is None or isinstance(sample_rate, (bool, np.bool_)) or not isinstance(sample_rate, numbers.Real):
+    if from_time is None or isinstance(sampling_rate, (bool, np.bool_)) or not isinstance(sampling_rate, numbers.Real):
         return
-    if abs(float(sample_rate) - from_time) > 1e-6 * from_time:
-        raise ValueError(f"sample_rate={sample_rate!r} Hz contradicts the record's time coordinate "
-                         f"({from_time:.9g} Hz); leave sample_rate out to use the coordinate's, or fix one of them")
+    if abs(float(sampling_rate) - from_time) > 1e-6 * from_time:
+        raise ValueError(f"sampling_rate={sampling_rate!r} Hz contradicts the record's time coordinate "
+                         f"({from_time:.9g} Hz); leave sampling_rate out to use the coordinate's, or fix one of "
+                         f"them")
 
 
 def _as_array(data, name):
@@ -90,15 +94,18 @@ def _as_array(data, name):
     return arr.astype(np.float64, copy=False)
 
 
-def force_series(force, sample_rate, component="force_y", name="force"):
+@renamed(sample_rate="sampling_rate")
+def force_series(force, sampling_rate, component="force_y", name="force"):
     """Turn any accepted input into ``(x, fs)``.
 
     Parameters
     ----------
     force : array_like, xarray.DataArray or xarray.Dataset
         Force record (N).
-    sample_rate : float or None
-        Sampling rate (Hz); None takes it from the xarray metadata.
+    sampling_rate : float or None
+        Sampling rate (Hz); None takes it from the xarray metadata
+        (``attrs["sampling_rate"]``, or the old ``attrs["sample_rate"]``, or a
+        uniform ``time`` coordinate).
     component : str
         Dataset variable (or DataArray ``component`` label) to use.
     name : str
@@ -119,10 +126,12 @@ def force_series(force, sample_rate, component="force_y", name="force"):
                 f"it has {sorted(map(str, force.data_vars))}"
             )
         da = force[var]
-        if sample_rate is None:
-            sample_rate = force.attrs["sample_rate"] if "sample_rate" in force.attrs else sampling_rate_from_time(da)
+        if sampling_rate is None:
+            sampling_rate = sampling_rate_of(force.attrs)
+            if sampling_rate is None:
+                sampling_rate = sampling_rate_from_time(da)
         else:
-            _check_rate_against_time(sample_rate, da)
+            _check_rate_against_time(sampling_rate, da)
         data = da.values
     elif isinstance(force, xr.DataArray):
         da = force
@@ -132,17 +141,19 @@ def force_series(force, sample_rate, component="force_y", name="force"):
             if letter not in labels:
                 raise ValueError(f"component: {letter!r} is not among the DataArray's components {labels}")
             da = da.sel(component=letter)
-        if sample_rate is None:
-            sample_rate = force.attrs["sample_rate"] if "sample_rate" in force.attrs else sampling_rate_from_time(da)
+        if sampling_rate is None:
+            sampling_rate = sampling_rate_of(force.attrs)
+            if sampling_rate is None:
+                sampling_rate = sampling_rate_from_time(da)
         else:
-            _check_rate_against_time(sample_rate, da)
+            _check_rate_against_time(sampling_rate, da)
         data = da.values
     else:
         data = force
-    if sample_rate is None:
+    if sampling_rate is None:
         raise ValueError(
-            "sample_rate is required (Hz, > 0): it was not given and could not be read "
-            "from attrs['sample_rate'] or a uniform 'time' coordinate"
+            "sampling_rate is required (Hz, > 0): it was not given and could not be read "
+            "from attrs['sampling_rate'] (or the old attrs['sample_rate']) or a uniform 'time' coordinate"
         )
-    fs = checks.positive(sample_rate, "sample_rate", "Hz")
+    fs = checks.positive(sampling_rate, "sampling_rate", "Hz")
     return _as_array(data, name), fs

@@ -359,8 +359,8 @@ def _reduce(snaps, wall, wall_err, diameter, density, layer, blocks, fluid_visco
         variables[key] = _var(key, (), value)
         variables[f"{key}_stderr"] = _var(key, (), errors[key], suffix="_stderr")
     for suffix in ("", "_stderr"):  # the old name of effective_friction, for one release
-        variables[f"friction{suffix}"] = variables[f"effective_friction{suffix}"].copy()
-        variables[f"friction{suffix}"].attrs["deprecated"] = f"use effective_friction{suffix}"
+        dims, data, attrs = variables[f"effective_friction{suffix}"]
+        variables[f"friction{suffix}"] = (dims, data, {**attrs, "deprecated": f"use effective_friction{suffix}"})
     coords = {key: value for key, value in snapshot_coords(y, settings).items()}
     coords["component"] = ("component", np.array(["x", "y", "z"]))
     attrs = {"grain_diameter": diameter, "density": density, "bulk_bottom": float(
@@ -421,7 +421,7 @@ def rheology(run, *, blocks=10, boundary_layer=None, settings=None, fluid_viscos
     Examples
     --------
     >>> cell = basalseis.scenes.shear_cell(size=(8, 8), height=10, wall_velocity=2.0)
-    >>> ds = basalseis.simulate(cell, duration=0.05, sample_rate=20e3, rheology=True)
+    >>> ds = basalseis.simulate(cell, duration=0.05, sampling_rate=20e3, rheology=True)
     >>> rh = basalseis.analysis.rheology.rheology(ds)                      # doctest: +SKIP
     >>> float(rh["effective_friction"]), float(rh["inertial_number"])  # doctest: +SKIP
     """

@@ -2,12 +2,13 @@
 
 Every public function takes a force record as a 1-D NumPy array, a 1-D
 :class:`xarray.DataArray` or a run :class:`xarray.Dataset`, together with the
-sampling rate in Hz (``sample_rate``). For a Dataset the variable is chosen with
+sampling rate in Hz (``sampling_rate``; the old keyword ``sample_rate`` still
+works, with a ``DeprecationWarning``). For a Dataset the variable is chosen with
 ``component=`` (``"force_y"`` unless told; ``"x"``, ``"y"``, ``"z"`` are
-short for ``"force_x"`` ...), and ``sample_rate=None`` takes
-``ds.attrs["sample_rate"]``. A DataArray supplies its rate from
-``attrs["sample_rate"]`` or, failing that, from a uniform ``time``
-coordinate in seconds.
+short for ``"force_x"`` ...), and ``sampling_rate=None`` takes
+``ds.attrs["sampling_rate"]`` (``ds.attrs["sample_rate"]`` in records written
+by earlier releases). A DataArray supplies its rate from the same attributes
+or, failing that, from a uniform ``time`` coordinate in seconds.
 
 The work is split the usual way: ``psd``, ``fluctuation``, ``mean_frequency``
 and ``corner_frequency`` validate a record and compute its spectrum; the
@@ -54,6 +55,7 @@ import scipy.ndimage
 import scipy.signal
 import xarray as xr
 from .. import checks
+from .._deprecation import renamed
 from . import records
 
 __all__ = [
@@ -202,7 +204,8 @@ def _psd_rows(x, fs, method, window, segment_duration, overlap, detrend):
 # --------------------------------------------------------------------------
 # PSD
 # --------------------------------------------------------------------------
-def psd(force, sample_rate=None, *, method="periodogram", window=None,
+@renamed(sample_rate="sampling_rate")
+def psd(force, sampling_rate=None, *, method="periodogram", window=None,
         segment_duration=None, overlap=0.5, detrend="constant", component="force_y"):
     r"""One-sided power spectral density of a force record.
 
@@ -210,7 +213,7 @@ def psd(force, sample_rate=None, *, method="periodogram", window=None,
     ----------
     force : array_like, xarray.DataArray or xarray.Dataset
         Force record (N), 1-D in time; a run Dataset uses ``component``.
-    sample_rate : float, optional
+    sampling_rate : float, optional
         Sampling rate (Hz), > 0. Taken from the xarray metadata when None.
     method : {"periodogram", "welch", "rms"}
         ``"periodogram"`` (default): one periodogram of the whole record, the
@@ -257,10 +260,10 @@ def psd(force, sample_rate=None, *, method="periodogram", window=None,
     Raises
     ------
     ValueError
-        Non-positive ``sample_rate``, a record that is not 1-D or holds NaNs,
+        Non-positive ``sampling_rate``, a record that is not 1-D or holds NaNs,
         a segment longer than the record, or an unknown ``method``.
     TypeError
-        Non-numeric ``force`` or ``sample_rate``.
+        Non-numeric ``force`` or ``sampling_rate``.
 
     Notes
     -----
@@ -286,7 +289,7 @@ def psd(force, sample_rate=None, *, method="periodogram", window=None,
     .. [3] Percival & Walden (1993), *Spectral Analysis for Physical
        Applications*, chapter 6 (periodogram, WOSA).
     """
-    x, fs = records.force_series(force, sample_rate, component)
+    x, fs = records.force_series(force, sampling_rate, component)
     return _psd_rows(x, fs, method, window, segment_duration, overlap, detrend)
 
 
@@ -435,7 +438,8 @@ def _warn_fluctuation_about_zero(x, mean):
                       f"noise; pass the record with its mean (the basal load)", RuntimeWarning, stacklevel=3)
 
 
-def fluctuation(force, sample_rate=None, fmin=REFERENCE_FMIN, fmax=None, *, method="periodogram",
+@renamed(sample_rate="sampling_rate")
+def fluctuation(force, sampling_rate=None, fmin=REFERENCE_FMIN, fmax=None, *, method="periodogram",
                 component="force_y", **psd_options):
     r"""Non-dimensional force fluctuation Lambda of a force record.
 
@@ -456,7 +460,7 @@ def fluctuation(force, sample_rate=None, fmin=REFERENCE_FMIN, fmax=None, *, meth
     force : array_like, xarray.DataArray or xarray.Dataset
         Force record (N), 1-D in time; its mean must be non-zero (more than
         1e-12 of its largest magnitude).
-    sample_rate : float, optional
+    sampling_rate : float, optional
         Sampling rate (Hz), > 0; from the xarray metadata when None.
     fmin : float
         Lower bound of integration (Hz), >= 0 and < fmax; default 1 Hz.
@@ -485,7 +489,7 @@ def fluctuation(force, sample_rate=None, fmin=REFERENCE_FMIN, fmax=None, *, meth
     .. [1] Zrelak, Breard & Dufek, *JGR: Earth Surface*, Eq. (Lambda) and
        Fig. Lambda_I.
     """
-    x, fs = records.force_series(force, sample_rate, component)
+    x, fs = records.force_series(force, sampling_rate, component)
     check_band(fmin, fmax, fs / 2)  # validate before the FFT
     mean = float(np.mean(x))
     if abs(mean) <= 1e-12 * float(np.max(np.abs(x))):
@@ -543,14 +547,15 @@ def mean_frequency_from_psd(frequency, power):
     return float(np.dot(amplitude, f[positive]) / total)
 
 
-def mean_frequency(force, sample_rate=None, *, method="periodogram", component="force_y", **psd_options):
+@renamed(sample_rate="sampling_rate")
+def mean_frequency(force, sampling_rate=None, *, method="periodogram", component="force_y", **psd_options):
     r"""Amplitude-weighted mean frequency of a force record (seed Eq. FMEAN).
 
     Parameters
     ----------
     force : array_like, xarray.DataArray or xarray.Dataset
         Force record (N), 1-D in time.
-    sample_rate : float, optional
+    sampling_rate : float, optional
         Sampling rate (Hz), > 0; from the xarray metadata when None.
     method : {"periodogram", "welch", "rms"}
         PSD estimator, see :func:`psd`; default the full-record periodogram,
@@ -576,7 +581,7 @@ def mean_frequency(force, sample_rate=None, *, method="periodogram", component="
     ----------
     .. [1] Zrelak, Breard & Dufek, *JGR: Earth Surface*, Eq. (FMEAN).
     """
-    x, fs = records.force_series(force, sample_rate, component)
+    x, fs = records.force_series(force, sampling_rate, component)
     f, p = _psd_rows(x, fs, method, psd_options.pop("window", None), psd_options.pop("segment_duration", None),
                      psd_options.pop("overlap", 0.5), psd_options.pop("detrend", "constant"))
     if psd_options:
@@ -754,7 +759,8 @@ def corner_frequency_from_psd(frequency, power, *, fraction=0.5, bins_per_decade
     return float(np.exp(x0 + (yt - y0) * (x1 - x0) / (y1 - y0)))
 
 
-def corner_frequency(force, sample_rate=None, *, method="welch", segment_duration=None, component="force_y",
+@renamed(sample_rate="sampling_rate")
+def corner_frequency(force, sampling_rate=None, *, method="welch", segment_duration=None, component="force_y",
                      fraction=0.5, bins_per_decade=10, smooth=3, plateau_band=None, **psd_options):
     r"""Corner frequency of a force record: where its PSD falls below half its plateau.
 
@@ -769,7 +775,7 @@ def corner_frequency(force, sample_rate=None, *, method="welch", segment_duratio
     ----------
     force : array_like, xarray.DataArray or xarray.Dataset
         Force record (N), 1-D in time.
-    sample_rate : float, optional
+    sampling_rate : float, optional
         Sampling rate (Hz), > 0; from the xarray metadata when None.
     method : {"welch", "periodogram", "rms"}
         PSD estimator; default Welch with Hann-windowed segments overlapping
@@ -806,7 +812,7 @@ def corner_frequency(force, sample_rate=None, *, method="welch", segment_duratio
     .. [2] Uhlenbeck, G. E., & Ornstein, L. S. (1930). On the theory of the
        Brownian motion. *Physical Review*, 36, 823-841.
     """
-    x, fs = records.force_series(force, sample_rate, component)
+    x, fs = records.force_series(force, sampling_rate, component)
     if segment_duration is None and method != "periodogram":
         nperseg = x.size // _CORNER_SEGMENTS
         segment_duration = (nperseg if nperseg >= 8 else x.size) / fs
@@ -872,7 +878,8 @@ def spectral_slope_from_psd(frequency, power, fmin=None, fmax=None, *, bins_per_
     return float(slope), stderr
 
 
-def spectral_slope(force, sample_rate=None, fmin=None, fmax=100.0, *, component="force_y", method="periodogram",
+@renamed(sample_rate="sampling_rate")
+def spectral_slope(force, sampling_rate=None, fmin=None, fmax=100.0, *, component="force_y", method="periodogram",
                    bins_per_decade=10, **psd_options):
     """Log-log slope of a force record's PSD over a band (default up to 100 Hz).
 
@@ -885,7 +892,7 @@ def spectral_slope(force, sample_rate=None, fmin=None, fmax=100.0, *, component=
     ----------
     force : array_like, xarray.DataArray or xarray.Dataset
         Force record (N), 1-D in time.
-    sample_rate : float, optional
+    sampling_rate : float, optional
         Sampling rate (Hz), > 0; from the xarray metadata when None.
     fmin, fmax : float, optional
         Band (Hz); default the lowest positive frequency of the PSD to 100 Hz.
@@ -903,7 +910,7 @@ def spectral_slope(force, sample_rate=None, fmin=None, fmax=100.0, *, component=
     slope, stderr : float
         See :func:`spectral_slope_from_psd`.
     """
-    x, fs = records.force_series(force, sample_rate, component)
+    x, fs = records.force_series(force, sampling_rate, component)
     f, p = _psd_rows(x, fs, method, psd_options.pop("window", None), psd_options.pop("segment_duration", None),
                      psd_options.pop("overlap", 0.5), psd_options.pop("detrend", "constant"))
     if psd_options:
@@ -983,7 +990,8 @@ def resonance_from_psd(frequency, power, fmin, fmax):
     return peak, float(q), float(p[k] / median) if median > 0 else math.inf
 
 
-def resonance(force, sample_rate=None, fmin=100.0, fmax=10e3, *, component="force_y", segment_duration=None,
+@renamed(sample_rate="sampling_rate")
+def resonance(force, sampling_rate=None, fmin=100.0, fmax=10e3, *, component="force_y", segment_duration=None,
               **psd_options):
     """Frequency, Q and prominence of the strongest resonance of a force record in a band.
 
@@ -997,7 +1005,7 @@ def resonance(force, sample_rate=None, fmin=100.0, fmax=10e3, *, component="forc
     ----------
     force : array_like, xarray.DataArray or xarray.Dataset
         Force record (N), 1-D in time.
-    sample_rate : float, optional
+    sampling_rate : float, optional
         Sampling rate (Hz), > 0; from the xarray metadata when None.
     fmin, fmax : float
         Band searched (Hz); default 100 Hz to 10 kHz.
@@ -1014,7 +1022,7 @@ def resonance(force, sample_rate=None, fmin=100.0, fmax=10e3, *, component="forc
     frequency, q, prominence : float
         See :func:`resonance_from_psd`.
     """
-    x, fs = records.force_series(force, sample_rate, component)
+    x, fs = records.force_series(force, sampling_rate, component)
     if segment_duration is None:
         segment_duration = max(8, x.size // 16) / fs
     f, p = _psd_rows(x, fs, "welch", psd_options.pop("window", None), segment_duration,
@@ -1087,7 +1095,8 @@ def particle_timescale(diameter, kn=None, density=None):
 # --------------------------------------------------------------------------
 # Spectrogram
 # --------------------------------------------------------------------------
-def spectrogram(force, sample_rate=None, *, segment_duration=None, overlap=0.5, window="hann",
+@renamed(sample_rate="sampling_rate")
+def spectrogram(force, sampling_rate=None, *, segment_duration=None, overlap=0.5, window="hann",
                 detrend="constant", component="force_y"):
     """Spectrogram of a force record: the PSD of successive segments.
 
@@ -1095,7 +1104,7 @@ def spectrogram(force, sample_rate=None, *, segment_duration=None, overlap=0.5, 
     ----------
     force : array_like, xarray.DataArray or xarray.Dataset
         Force record (N), 1-D in time.
-    sample_rate : float, optional
+    sampling_rate : float, optional
         Sampling rate (Hz), > 0; from the xarray metadata when None.
     segment_duration : float, optional
         Segment length (s); default 1/32 of the record (at least 8 samples).
@@ -1121,7 +1130,7 @@ def spectrogram(force, sample_rate=None, *, segment_duration=None, overlap=0.5, 
     .. [1] Zrelak, Breard & Dufek, *JGR: Earth Surface*, Fig. SPGRM(c).
     .. [2] Welch (1967), *IEEE Trans. Audio Electroacoust.* 15(2), 70-73.
     """
-    x, fs = records.force_series(force, sample_rate, component)
+    x, fs = records.force_series(force, sampling_rate, component)
     if detrend not in _DETRENDS:
         raise ValueError(f"detrend must be one of {_DETRENDS}; got {detrend!r}")
     n = x.size
@@ -1150,7 +1159,7 @@ def spectrogram(force, sample_rate=None, *, segment_duration=None, overlap=0.5, 
         attrs={
             "units": PSD_UNITS,
             "long_name": "power spectral density",
-            "sample_rate": fs,
+            "sampling_rate": fs,
             "segment_duration": nperseg / fs,
             "overlap": noverlap / nperseg,
             "history": "basalseis.analysis.spectra.spectrogram: one-sided Welch-normalised segment periodograms",
@@ -1184,7 +1193,8 @@ def _segment_metrics(x, fs, fmin, fmax):
     return out
 
 
-def record_error(force, sample_rate=None, durations=None, *, fmin=REFERENCE_FMIN, fmax=None,
+@renamed(sample_rate="sampling_rate")
+def record_error(force, sampling_rate=None, durations=None, *, fmin=REFERENCE_FMIN, fmax=None,
                  component="force_y", min_segments=4):
     r"""Error of Lambda, f_mean and f_c against record length, from independent segments.
 
@@ -1214,7 +1224,7 @@ def record_error(force, sample_rate=None, durations=None, *, fmin=REFERENCE_FMIN
     ----------
     force : array_like, xarray.DataArray or xarray.Dataset
         Force record (N), 1-D in time, ideally from a steady flow.
-    sample_rate : float, optional
+    sampling_rate : float, optional
         Sampling rate (Hz), > 0; from the xarray metadata when None.
     durations : array_like of float, optional
         Segment durations T (s); default ``T_total / 2^k`` for
@@ -1253,7 +1263,7 @@ def record_error(force, sample_rate=None, durations=None, *, fmin=REFERENCE_FMIN
     .. [2] Percival, D. B., & Walden, A. T. (1993). *Spectral Analysis for
        Physical Applications*. Cambridge University Press.
     """
-    x, fs = records.force_series(force, sample_rate, component)
+    x, fs = records.force_series(force, sampling_rate, component)
     n = x.size
     if isinstance(min_segments, bool) or not isinstance(min_segments, numbers.Integral) or min_segments < 2:
         raise ValueError(f"min_segments must be an integer >= 2, got {min_segments!r}")
@@ -1300,7 +1310,7 @@ def record_error(force, sample_rate=None, durations=None, *, fmin=REFERENCE_FMIN
                                           {"units": "1", "long_name": f"relative rms error of {label}"})
     attrs = {name: float(full[j]) for j, name in enumerate(_METRICS)}
     attrs.update(record_duration=total, fmin=float(fmin), fmax=float(fs / 2 if fmax is None else fmax),
-                 sample_rate=fs,
+                 sampling_rate=fs,
                  history="basalseis.analysis.spectra.record_error: independent non-overlapping segments")
     return xr.Dataset(data, coords={"duration": ("duration", durations, {"units": "s",
                                                                             "long_name": "record duration"})},

@@ -41,6 +41,7 @@ import scipy.signal
 import xarray as xr
 
 from .. import checks
+from .._deprecation import sampling_rate_of
 from . import records, spectra
 
 __all__ = [
@@ -217,9 +218,10 @@ def _runs(ds):
 def _common_attr(runs, key, unit):
     values = []
     for d in runs:
-        if key not in d.attrs:
+        value = sampling_rate_of(d.attrs) if key == "sampling_rate" else d.attrs.get(key)
+        if value is None:
             raise ValueError(f"{key}: the run Dataset lacks attrs[{key!r}] ({unit})")
-        values.append(float(d.attrs[key]))
+        values.append(float(value))
     if max(values) - min(values) > 1e-9 * abs(max(values)):
         raise ValueError(f"ds: the runs disagree on attrs[{key!r}] ({unit}): {values}")
     return values[0]
@@ -301,7 +303,8 @@ def field_force(ds, footprint_area, seed=0, *, duration=None, method="auto", com
     ----------
     ds : xarray.Dataset or sequence of xarray.Dataset
         Run Dataset(s) with the ``component`` force (N) in time and attrs
-        ``sample_rate`` (Hz) and ``plate_area`` (m^2); several runs are
+        ``sampling_rate`` (Hz; ``sample_rate`` in records of earlier releases)
+        and ``plate_area`` (m^2); several runs are
         independent realisations of the same plate and must share both.
     footprint_area : float
         Footprint area A_p (m^2), > 0.
@@ -320,7 +323,7 @@ def field_force(ds, footprint_area, seed=0, *, duration=None, method="auto", com
     -------
     xarray.DataArray, dim "time"
         Field force (N), ``time`` in s from 0. Attributes: ``units``,
-        ``long_name``, ``sample_rate`` (Hz), ``plate_area`` and
+        ``long_name``, ``sampling_rate`` (Hz), ``plate_area`` and
         ``footprint_area`` (m^2), ``area_ratio``, ``method``,
         ``n_realisations`` (segments summed, or averaged for the synthesis
         estimate), ``uncorrelated_forcing_assumption`` ("violated",
@@ -336,7 +339,7 @@ def field_force(ds, footprint_area, seed=0, *, duration=None, method="auto", com
     ValueError
         Non-positive ``footprint_area`` or ``duration``, ``duration`` longer
         than a run, ``method="sum"`` with fewer than ceil(M) segments, or
-        runs that disagree on ``sample_rate`` or ``plate_area``.
+        runs that disagree on ``sampling_rate`` or ``plate_area``.
 
     References
     ----------
@@ -349,7 +352,7 @@ def field_force(ds, footprint_area, seed=0, *, duration=None, method="auto", com
        surrogate data. *Physica D*, 58, 77-94.
     """
     runs = _runs(ds)
-    fs = checks.positive(_common_attr(runs, "sample_rate", "Hz"), "sample_rate", "Hz")
+    fs = checks.positive(_common_attr(runs, "sampling_rate", "Hz"), "sampling_rate", "Hz")
     a0 = _area(_common_attr(runs, "plate_area", "m^2"), "plate_area")
     ap = _area(footprint_area, "footprint_area")
     _warn_smaller_than_plate(ap, a0, stacklevel=2)
@@ -402,7 +405,7 @@ def field_force(ds, footprint_area, seed=0, *, duration=None, method="auto", com
         attrs={
             "units": "N",
             "long_name": f"field-scale basal force, {letter} component",
-            "sample_rate": fs,
+            "sampling_rate": fs,
             "plate_area": a0,
             "footprint_area": ap,
             "area_ratio": ratio,
@@ -439,10 +442,10 @@ def _block_shapes(nx, nz, block_shapes):
 
 
 def _tile_records(ds, component):
-    """``(records, sample_rate, letter)`` of one component of a run's ``force_tiles``.
+    """``(records, sampling_rate, letter)`` of one component of a run's ``force_tiles``.
 
     ``records`` is float64 of shape (time, tile_x, tile_z) in N; the checks
-    name ``ds``, ``component`` or ``sample_rate``.
+    name ``ds``, ``component`` or ``sampling_rate``.
     """
     if not isinstance(ds, xr.Dataset):
         raise TypeError("ds must be a run xarray.Dataset with a force_tiles variable")
@@ -456,9 +459,10 @@ def _tile_records(ds, component):
     labels = [str(c) for c in tiles["component"].values] if "component" in tiles.coords else []
     if letter not in labels:
         raise ValueError(f"component: {letter!r} is not among force_tiles components {labels}")
-    if "sample_rate" not in ds.attrs:
-        raise ValueError("sample_rate: the run Dataset lacks attrs['sample_rate'] (Hz)")
-    fs = checks.positive(ds.attrs["sample_rate"], "sample_rate", "Hz")
+    rate = sampling_rate_of(ds.attrs)
+    if rate is None:
+        raise ValueError("sampling_rate: the run Dataset lacks attrs['sampling_rate'] (Hz)")
+    fs = checks.positive(rate, "sampling_rate", "Hz")
     arr = np.asarray(tiles.sel(component=letter).transpose("time", "tile_x", "tile_z").values)
     if arr.dtype.kind not in "iuf":
         raise TypeError(f"ds: force_tiles must hold real numbers; got dtype {arr.dtype}")
@@ -482,7 +486,7 @@ def plate_size_effect(ds, *, component="force_y", block_shapes=None, fmin=spectr
     ----------
     ds : xarray.Dataset
         Run Dataset with ``force_tiles`` (N), dims ("time", "component",
-        "tile_x", "tile_z"), and attrs ``sample_rate`` (Hz) and
+        "tile_x", "tile_z"), and attrs ``sampling_rate`` (Hz) and
         ``plate_area`` (m^2).
     component : str
         ``"force_y"`` (default) or ``"x"``, ``"y"``, ``"z"``: which component
@@ -556,7 +560,7 @@ def plate_size_effect(ds, *, component="force_y", block_shapes=None, fmin=spectr
         },
         attrs={
             "component": letter,
-            "sample_rate": fs,
+            "sampling_rate": fs,
             "plate_area": a0,
             "uncorrelated_forcing_assumption": status,
             "history": "basalseis.analysis.upscale.plate_size_effect: force_tiles summed over blocks; f_mean per Eq. FMEAN",
@@ -673,7 +677,7 @@ def tile_coherence(ds, component="force_y", segment_duration=None, *, overlap=0.
     ----------
     ds : xarray.Dataset
         Run record with ``force_tiles`` (N), dims ("time", "component",
-        "tile_x", "tile_z"), and attrs ``sample_rate`` (Hz) and either
+        "tile_x", "tile_z"), and attrs ``sampling_rate`` (Hz) and either
         ``size`` (plate size in diameters), ``tiles`` (the plate's tile
         counts) and ``diameter`` (m), or ``plate_area`` (m^2, a square
         plate). A sub-plate, ``ds.isel(tile_x=..., tile_z=...)``, keeps the
@@ -720,7 +724,7 @@ def tile_coherence(ds, component="force_y", segment_duration=None, *, overlap=0.
         ``n_pairs``
             Distinct tile pairs at each separation (1); zero where none.
 
-        Attributes: ``component``, ``sample_rate`` (Hz),
+        Attributes: ``component``, ``sampling_rate`` (Hz),
         ``segment_duration`` (s), ``overlap``, ``n_segments`` (segments
         averaged per pair), ``blocks``, ``periodic``, ``tile_length_x``,
         ``tile_length_z``, ``tile_area`` (m, m^2), ``diameter`` (m, when
@@ -840,7 +844,7 @@ def tile_coherence(ds, component="force_y", segment_duration=None, *, overlap=0.
         coords=coords,
         attrs={
             "component": letter,
-            "sample_rate": fs,
+            "sampling_rate": fs,
             "segment_duration": nperseg / fs,
             "overlap": noverlap / nperseg,
             "n_segments": int(n_segments),

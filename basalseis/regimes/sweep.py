@@ -5,7 +5,7 @@
     import basalseis
     cells = [basalseis.scenes.shear_cell(wall_velocity=v, seed=s)
              for v in (0.5, 1.0, 2.0) for s in (0, 1)]
-    runs = basalseis.regimes.sweep.sweep(cells, "sweeps/cells", duration=0.1, sample_rate=100e3)
+    runs = basalseis.regimes.sweep.sweep(cells, "sweeps/cells", duration=0.1, sampling_rate=100e3)
     runs["status"]            # per run: "ran", "resumed", "skipped" or "failed"
     ds = basalseis.regimes.sweep.open_runs("sweeps/cells", combine=True)    # dim "run"
 
@@ -41,7 +41,8 @@ then the first 10 hex digits of the SHA-256 of the scene's parameters (its
 ``to_dict()``, the material's included; a dry shear cell's ``fluid: None`` is
 left out, so dry runs keep the ids they had before scenes could hold a
 fluid, and so is ``plate_absorber = 0``, the free top plate of runs made
-before plates had absorbers), ``duration``, ``sample_rate`` and the
+before plates had absorbers), ``duration``, ``sampling_rate`` (hashed under
+its old name ``sample_rate``, so the ids of earlier stores stand) and the
 simulate options that change the record (``sampling``, ``steady_tolerance``,
 ``max_blocks``, ``rheology``, ...; simulate's defaults filled in, integers
 hashed as floats).  ``chunk_duration`` and the basalseis version are not part of
@@ -98,6 +99,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__, schemas
+from .._deprecation import OLD_SAMPLING_RATE, rename_key, renamed, sampling_rate_of
 from ..errors import SimulationError
 from ..scenes.geometry import InclinedChute, ShearCell
 
@@ -111,12 +113,12 @@ PARTIAL = ".partial.nc"
 #: Environment of the LocalCluster's worker processes.
 WORKER_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
 #: Keys of a sweep file passed on to :func:`sweep` (besides ``scenes``, ``store``).
-FILE_OPTIONS = ("duration", "sample_rate", "sampling", "steady_tolerance", "max_blocks", "min_blocks",
+FILE_OPTIONS = ("duration", "sampling_rate", "sampling", "steady_tolerance", "max_blocks", "min_blocks",
                 "chunk_duration", "rheology", "rheology_interval", "retries")
 
 _FORMAT = "basalseis sweep store"
 _FORMAT_VERSION = 1
-_NOT_OPTIONS = ("scene", "duration", "sample_rate", "out", "progress", "resume", "overwrite")
+_NOT_OPTIONS = ("scene", "duration", "sampling_rate", "out", "progress", "resume", "overwrite")
 _NOT_IN_ID = ("chunk_duration",)  # changes how a record is written, not the record
 _RESULT_KEYS = ("steady", "mu_w", "samples", "wall_time", "finished")
 
@@ -186,18 +188,20 @@ def _digest(document):
     return hashlib.sha256(text.encode()).hexdigest()[:10]
 
 
-def _id(scene, duration, sample_rate, record):
+def _id(scene, duration, sampling_rate, record):
     params = scene.to_dict()
     if params.get("fluid", 0) is None:
         del params["fluid"]  # dry: the id it had before scenes could hold a fluid
     if params.get("plate_absorber", 1) == 0:
         del params["plate_absorber"]  # free plate: the id it had before plates had absorbers
-    document = {"scene": params, "duration": duration, "sample_rate": sample_rate,
+    # "sample_rate", the old name, kept: the ids of the runs in earlier stores must still match
+    document = {"scene": params, "duration": duration, "sample_rate": sampling_rate,
                 "options": record}
     return f"{_prefix(scene)}-{_digest(document)}"
 
 
-def run_id(scene, duration=1.0, sample_rate=100e3, **options):
+@renamed(sample_rate="sampling_rate")
+def run_id(scene, duration=1.0, sampling_rate=100e3, **options):
     """The id of a run in a store: its file is ``<store>/<id>.nc`` (see the module doc).
 
     Parameters
@@ -205,7 +209,7 @@ def run_id(scene, duration=1.0, sample_rate=100e3, **options):
     scene : ShearCell or InclinedChute
     duration : float
         Length of the record [s].
-    sample_rate : float
+    sampling_rate : float
         Sampling rate of the force plate [Hz].
     **options
         Options of :func:`basalseis.simulate`, as given to :func:`sweep`.
@@ -215,7 +219,7 @@ def run_id(scene, duration=1.0, sample_rate=100e3, **options):
     str
     """
     _check_scene(scene, "scene")
-    return _id(scene, float(duration), float(sample_rate), _record_options(options))
+    return _id(scene, float(duration), float(sampling_rate), _record_options(options))
 
 
 # --------------------------------------------------------------------------
@@ -227,20 +231,20 @@ def _check_scene(scene, name):
                         f"{type(scene).__name__}")
 
 
-def _check_record(duration, sample_rate):
-    for name, value in (("duration", duration), ("sample_rate", sample_rate)):
+def _check_record(duration, sampling_rate):
+    for name, value in (("duration", duration), ("sampling_rate", sampling_rate)):
         if isinstance(value, bool) or not isinstance(value, (int, float)) \
                 or not math.isfinite(value) or value <= 0:
             raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    if round(duration * sample_rate) < 1:
-        raise ValueError(f"duration ({duration} s) holds no sample at {sample_rate} Hz")
+    if round(duration * sampling_rate) < 1:
+        raise ValueError(f"duration ({duration} s) holds no sample at {sampling_rate} Hz")
 
 
-def _plan(scenes, duration, sample_rate, options):
+def _plan(scenes, duration, sampling_rate, options):
     """Runs by id: ``{id: (scene, manifest entry)}``, in order, duplicates merged."""
     from ..scenes.scenefile import scene_to_dict
 
-    _check_record(duration, sample_rate)
+    _check_record(duration, sampling_rate)
     if isinstance(scenes, (ShearCell, InclinedChute)):
         scenes = [scenes]
     scenes = list(scenes)
@@ -250,10 +254,12 @@ def _plan(scenes, duration, sample_rate, options):
     runs = {}
     for i, scene in enumerate(scenes):
         _check_scene(scene, f"scenes[{i}]")
-        rid = _id(scene, float(duration), float(sample_rate), record)
+        rid = _id(scene, float(duration), float(sampling_rate), record)
         if rid not in runs:
+            # the manifest keeps the old key "sample_rate": stores are shared with earlier
+            # releases (a campaign's pinned clone), whose index() reads it
             entry = {"file": rid + ".nc", "scene": schemas.jsonable(scene_to_dict(scene)),
-                     "duration": float(duration), "sample_rate": float(sample_rate),
+                     "duration": float(duration), OLD_SAMPLING_RATE: float(sampling_rate),
                      "options": schemas.jsonable(record)}
             runs[rid] = (scene, entry)
     return runs
@@ -333,7 +339,7 @@ def _summary(path):
 # --------------------------------------------------------------------------
 # One run, on a worker
 # --------------------------------------------------------------------------
-def _execute(scene, final, duration, sample_rate, options):
+def _execute(scene, final, duration, sampling_rate, options):
     """Record one run to ``<id>.partial.nc`` and rename it to ``final`` (runs on a worker).
 
     Returns a small dict (the dataset stays on the worker): ``status``
@@ -348,7 +354,7 @@ def _execute(scene, final, duration, sample_rate, options):
     with _run_lock(final.parent / f"{rid}.lock"):
         if final.exists():  # another attempt finished it while this one waited
             return {"status": "skipped", "warnings": []}
-        return _record(scene, final, rid, duration, sample_rate, options)
+        return _record(scene, final, rid, duration, sampling_rate, options)
 
 
 @contextlib.contextmanager
@@ -368,7 +374,7 @@ def _run_lock(path):
             fcntl.flock(handle.fileno(), fcntl.LOCK_UN)
 
 
-def _record(scene, final, rid, duration, sample_rate, options):
+def _record(scene, final, rid, duration, sampling_rate, options):
     """The body of :func:`_execute`, under the run's lock."""
     from ..scenes.simulation import simulate
 
@@ -382,7 +388,7 @@ def _record(scene, final, rid, duration, sample_rate, options):
         warnings.simplefilter("always")
         try:
             try:
-                ds = simulate(scene, duration=duration, sample_rate=sample_rate, out=partial,
+                ds = simulate(scene, duration=duration, sampling_rate=sampling_rate, out=partial,
                               resume=True, **options)
             except OSError:
                 if not resumed:
@@ -392,7 +398,7 @@ def _record(scene, final, rid, duration, sample_rate, options):
                 checkpoint.unlink(missing_ok=True)
                 runup.unlink(missing_ok=True)
                 resumed = False
-                ds = simulate(scene, duration=duration, sample_rate=sample_rate, out=partial,
+                ds = simulate(scene, duration=duration, sampling_rate=sampling_rate, out=partial,
                               **options)
         except SimulationError as exc:  # deterministic: a retry would blow up again
             return {"status": "failed", "error": f"SimulationError: {exc}",
@@ -445,7 +451,8 @@ def _connect(client, n_workers, n_tasks):
         yield client
 
 
-def sweep(scenes, store, client=None, *, duration=1.0, sample_rate=100e3, retries=2,
+@renamed(sample_rate="sampling_rate")
+def sweep(scenes, store, client=None, *, duration=1.0, sampling_rate=100e3, retries=2,
           n_workers=None, progress=True, errors="raise", **options):
     """Run many scenes as ``dask.distributed`` tasks, one netCDF file each, into a store.
 
@@ -465,8 +472,9 @@ def sweep(scenes, store, client=None, *, duration=1.0, sample_rate=100e3, retrie
         such as ``"tcp://host:8786"``.
     duration : float
         Length of each record [s], > 0.
-    sample_rate : float
-        Sampling rate of the force plate [Hz], > 0.
+    sampling_rate : float
+        Sampling rate of the force plate [Hz], > 0 (the old keyword
+        ``sample_rate`` still works, with a ``DeprecationWarning``).
     retries : int
         Times a run whose task raised is tried again, >= 0 (a killed worker's
         run is rescheduled by dask in any case; a ``SimulationError`` is not
@@ -491,7 +499,7 @@ def sweep(scenes, store, client=None, *, duration=1.0, sample_rate=100e3, retrie
         ``scenes``): ``status`` (what this call did: "ran", "resumed",
         "skipped", "failed"), ``path`` (the run's netCDF file), the scene's
         parameters (``wall_velocity`` [m s-1], ``seed``, ``material_friction``,
-        ``size_x`` [d], ...), ``duration`` [s], ``sample_rate`` [Hz] and the
+        ``size_x`` [d], ...), ``duration`` [s], ``sampling_rate`` [Hz] and the
         record's ``steady`` (1 if the stationarity test passed), ``mu_w``
         (time-mean force_x / force_y) and ``wall_time`` [s].  Select runs by
         parameter and open them with :func:`open_runs`.
@@ -511,7 +519,7 @@ def sweep(scenes, store, client=None, *, duration=1.0, sample_rate=100e3, retrie
                                   not isinstance(n_workers, (int, np.integer)) or n_workers < 1):
         raise ValueError(f"n_workers must be an integer >= 1, got {n_workers!r}")
     store = Path(store).expanduser().resolve()
-    runs = _plan(scenes, duration, sample_rate, options)
+    runs = _plan(scenes, duration, sampling_rate, options)
     store.mkdir(parents=True, exist_ok=True)
     manifest = _read_manifest(store)
     status = {}
@@ -531,7 +539,7 @@ def sweep(scenes, store, client=None, *, duration=1.0, sample_rate=100e3, retrie
     todo = [rid for rid in runs if rid not in status]
     try:
         if todo:
-            _submit(runs, todo, store, client, n_workers, duration, sample_rate, retries,
+            _submit(runs, todo, store, client, n_workers, duration, sampling_rate, retries,
                     progress, options, manifest, status)
     finally:
         _write_manifest(store, manifest)
@@ -547,7 +555,7 @@ def sweep(scenes, store, client=None, *, duration=1.0, sample_rate=100e3, retrie
     return index_
 
 
-def _submit(runs, todo, store, client, n_workers, duration, sample_rate, retries, progress,
+def _submit(runs, todo, store, client, n_workers, duration, sampling_rate, retries, progress,
             options, manifest, status):
     """Submit the runs to do, collect them as they finish, keep the manifest up to date."""
     from tqdm.auto import tqdm
@@ -562,7 +570,7 @@ def _submit(runs, todo, store, client, n_workers, duration, sample_rate, retries
             for rid in todo:
                 scene, entry = runs[rid]
                 future = c.submit(_execute, scene, os.fspath(store / entry["file"]), duration,
-                                  sample_rate, options, key=f"basalseis-run-{rid}-{token}",
+                                  sampling_rate, options, key=f"basalseis-run-{rid}-{token}",
                                   retries=int(retries), pure=False)
                 futures[future] = rid
             written = time.monotonic()
@@ -604,7 +612,7 @@ _INDEX_ATTRS = {
     "path": ("", "netCDF file of the run"),
     "kind": ("", "flow configuration"),
     "duration": ("s", "length of the record"),
-    "sample_rate": ("Hz", "sampling rate of the force plate"),
+    "sampling_rate": ("Hz", "sampling rate of the force plate"),
     "steady": ("1", "1 if the stationarity test passed before the recording, else 0"),
     "mu_w": ("1", "wall friction: time-mean force_x over time-mean force_y"),
     "samples": ("1", "samples in the record"),
@@ -658,7 +666,7 @@ def _index(store, manifest, ids, status):
         entry = manifest["runs"][rid]
         row = {"run": rid, "status": status[rid], "path": os.fspath(Path(store) / entry["file"])}
         row.update(_flat_scene(entry["scene"]))
-        row.update(duration=entry["duration"], sample_rate=entry["sample_rate"])
+        row.update(duration=entry["duration"], sampling_rate=sampling_rate_of(entry))
         for key in ("steady", "mu_w", "samples", "wall_time"):
             value = entry.get(key)
             row[key] = float("nan") if value is None else value
@@ -680,7 +688,8 @@ def _index(store, manifest, ids, status):
     return ds
 
 
-def plan(scenes, store, *, duration=1.0, sample_rate=100e3, **options):
+@renamed(sample_rate="sampling_rate")
+def plan(scenes, store, *, duration=1.0, sampling_rate=100e3, **options):
     """What :func:`sweep` would do, without running anything (no dask needed).
 
     Parameters are those of :func:`sweep`.
@@ -693,7 +702,7 @@ def plan(scenes, store, *, duration=1.0, sample_rate=100e3, **options):
         "partial" (would resume from its checkpoint, or restart), "pending".
     """
     store = Path(store).expanduser().resolve()
-    runs = _plan(scenes, duration, sample_rate, options)
+    runs = _plan(scenes, duration, sampling_rate, options)
     old = _read_manifest(store)["runs"] if (store / MANIFEST).exists() else {}
     manifest = {"runs": {rid: {**old.get(rid, {}), **entry} for rid, (_, entry) in runs.items()}}
     status = {rid: _state(store, rid) for rid in runs}
@@ -745,8 +754,9 @@ def open_runs(store, combine=False):
     -------
     dict of xarray.Dataset or xarray.Dataset
         Each run with the attributes simulate() computes on return (``mu_w``,
-        wall granular temperatures) and ``run`` (its id).  Unfinished runs are
-        left out, with a warning.
+        wall granular temperatures) and ``run`` (its id); a run recorded by an
+        earlier release has its ``sample_rate`` attribute (the old name) as
+        ``sampling_rate``.  Unfinished runs are left out, with a warning.
     """
     import xarray as xr
 
@@ -766,6 +776,8 @@ def open_runs(store, combine=False):
             ds = ds.load()
             ds.close()
         _wall_summary(ds)
+        if OLD_SAMPLING_RATE in ds.attrs and "sampling_rate" not in ds.attrs:
+            ds.attrs["sampling_rate"] = ds.attrs.pop(OLD_SAMPLING_RATE)
         ds.attrs["run"] = rid
         runs[rid] = ds
     if not combine:
@@ -796,7 +808,7 @@ def _scene_document(item, folder, source):
         file = overrides.pop("file", None)
     if "run" in overrides:
         raise ValueError(f"{source}: key 'run' does not apply in a sweep (the sweep's duration, "
-                         f"sample_rate, ... apply to every run)")
+                         f"sampling_rate, ... apply to every run)")
     document = {}
     if file is not None:
         if not isinstance(file, str) or not file:
@@ -844,7 +856,7 @@ def read_sweep(path):
 
         store = "runs/small"       # folder of the runs, relative to this file
         duration = 0.01            # [s], every run
-        sample_rate = 100e3        # [Hz]
+        sampling_rate = 100e3      # [Hz] (sample_rate, the old name, still works, with a warning)
         max_blocks = 20            # any simulate option: sampling, steady_tolerance, ...
         retries = 2
 
@@ -889,16 +901,16 @@ def read_sweep(path):
     from ..scenes.scenefile import scene_from_dict
 
     path = os.fspath(path)
-    document = schemas.read_toml(path, "sweep")
+    document = rename_key(schemas.read_toml(path, "sweep"), OLD_SAMPLING_RATE, "sampling_rate", path)
     if "scenes" not in document and "grid" not in document:
         raise ValueError(f"{path}: no runs: give scenes, grid or both")
-    for key in ("duration", "sample_rate", "chunk_duration", "rheology_interval"):
+    for key in ("duration", "sampling_rate", "chunk_duration", "rheology_interval"):
         if key in document and not math.isfinite(document[key]):
             raise ValueError(f"{path}: {key} = {document[key]!r} must be finite")
-    if "duration" in document and "sample_rate" in document \
-            and round(document["duration"] * document["sample_rate"]) < 1:
+    if "duration" in document and "sampling_rate" in document \
+            and round(document["duration"] * document["sampling_rate"]) < 1:
         raise ValueError(f"{path}: duration = {document['duration']!r} s holds no sample at "
-                         f"sample_rate = {document['sample_rate']!r} Hz")
+                         f"sampling_rate = {document['sampling_rate']!r} Hz")
     folder = Path(path).parent
     documents = [_scene_document(item, folder, f"{path}: scenes[{i}]")
                  for i, item in enumerate(document.get("scenes", []))]

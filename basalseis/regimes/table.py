@@ -13,7 +13,8 @@ Layout (``data_schemas/regime_table.schema.json``), dims ``run`` and
   ``restitution``, ``particle_friction``, ``plate_area`` [m2],
   ``wall_velocity`` [m s-1], ``pressure`` [Pa], ``angle`` [degree],
   ``height`` [diameters], ``seed``, ``record_duration`` [s],
-  ``sample_rate`` [Hz], ``steady``;
+  ``sampling_rate`` [Hz] (``sample_rate`` in tables of earlier releases,
+  renamed by :func:`load_table`), ``steady``;
 * its rheology: ``inertial_number`` (and where it came from,
   ``inertial_number_source``), ``solid_fraction`` (Phi), ``effective_friction``
   (mu), ``dimensionless_temperature`` (Theta), each with ``*_stderr``, and
@@ -70,8 +71,8 @@ from .. import __version__, schemas
 from ..analysis import records, spectra
 
 __all__ = ["REGIMES", "REGIME_BOUNDARIES", "BINS_PER_DECADE", "VARIABLES", "SCENES", "FLUID_TOLERANCE",
-           "regime_of", "scene_rows",
-           "build_table", "load_table", "validate_table", "band_metrics", "trend", "window_variance"]
+           "regime_of", "scene_rows", "build_table", "load_table", "current_names", "validate_table",
+           "band_metrics", "trend", "window_variance"]
 
 #: The seed's four regimes (Fig. PHSSPC), in order of increasing I.
 REGIMES = ("quasi-static", "intermediate", "transitional", "collisional")
@@ -100,7 +101,7 @@ VARIABLES = {
     "height": (_R, "1", "bed height in diameters"),
     "seed": (_R, "1", "random seed of the run"),
     "record_duration": (_R, "s", "length of the force record"),
-    "sample_rate": (_R, "Hz", "sampling rate of the force plate"),
+    "sampling_rate": (_R, "Hz", "sampling rate of the force plate"),
     "steady": (_R, "1", "1 when the run passed the stationarity test"),
     "size_x": (_R, "1", "domain size along x (streamwise) in diameters"),
     "size_z": (_R, "1", "domain size along z (spanwise) in diameters"),
@@ -261,7 +262,7 @@ def _row(ds, rid, component, blocks):
         "angle": float(attrs.get("angle", math.nan)),
         "height": float(attrs.get("height", math.nan)),
         "seed": int(attrs.get("seed", -1)),
-        "record_duration": x.size / fs, "sample_rate": fs,
+        "record_duration": x.size / fs, "sampling_rate": fs,
         "steady": int(attrs.get("steady", 1)),
         "size_x": float(size[0]), "size_z": float(size[-1]),
         "dt_factor": float(attrs.get("dt_factor", math.nan)),
@@ -591,8 +592,35 @@ def scene_rows(table, scene, fluid=None):
     return rows
 
 
+#: Variables of tables made by earlier releases, by their names today (:func:`current_names`).
+_OLD_NAMES = {"sample_rate": "sampling_rate"}
+
+
+def current_names(table):
+    """``table`` with the variables of earlier releases under their names today.
+
+    Tables and rows files written before the rename hold ``sample_rate``;
+    it becomes ``sampling_rate`` (no warning: the file is not the reader's to
+    change).  A table already in today's names is returned as it is.
+
+    Parameters
+    ----------
+    table : xarray.Dataset
+        A regime table or a rows file of one (``docs/validation/data/*.nc``).
+
+    Returns
+    -------
+    xarray.Dataset
+    """
+    old = {name: new for name, new in _OLD_NAMES.items() if name in table.variables and new not in table.variables}
+    return table.rename(old) if old else table
+
+
 def load_table(table=None):
     """The regime table: the shipped one, a file, or a Dataset (validated).
+
+    Variables of tables from earlier releases are renamed first
+    (:func:`current_names`: ``sample_rate`` -> ``sampling_rate``).
 
     Parameters
     ----------
@@ -609,7 +637,7 @@ def load_table(table=None):
         No table ships with this installation and none was given.
     """
     if isinstance(table, xr.Dataset):
-        return validate_table(table)
+        return validate_table(current_names(table))
     if table is None:
         shipped = resources.files("basalseis").joinpath(SHIPPED)
         if not shipped.is_file():
@@ -617,8 +645,8 @@ def load_table(table=None):
                 "no regime table ships with this installation (basalseis/data/regime_table.nc): build it "
                 "with `python benchmarks/build_regime_table.py` (docs/validation/regime_table.md) or pass table=")
         with resources.as_file(shipped) as path:
-            return validate_table(xr.load_dataset(path))
-    return validate_table(xr.load_dataset(os.fspath(table)))
+            return validate_table(current_names(xr.load_dataset(path)))
+    return validate_table(current_names(xr.load_dataset(os.fspath(table))))
 
 
 # --------------------------------------------------------------------------

@@ -8,7 +8,7 @@ Rooms:
 * :mod:`basalseis.scenes.runup` -- settling and shearing to a steady state
   (:func:`prepare`), with checkpoints;
 * :mod:`basalseis.scenes.simulation` -- :func:`simulate`: run-up, then the
-  force plate's record F(t) at ``sample_rate``, written incrementally to
+  force plate's record F(t) at ``sampling_rate``, written incrementally to
   netCDF and resumable;
 * :mod:`basalseis.scenes.scenefile` -- scenes as TOML files
   (:func:`read_scene`, :func:`write_scene`) for ``basalseis run``.

@@ -18,7 +18,7 @@ The format (checked against ``data_schemas/scene.schema.json``)::
 
     [run]                      # optional: defaults for basalseis.simulate
     duration = 0.01            # length of the record [s]
-    sample_rate = 100e3        # [Hz]
+    sampling_rate = 100e3      # [Hz] (sample_rate, the old name, still works, with a warning)
     out = "cell.nc"            # relative to this file's folder
     sampling = "instantaneous" # or "mean"
 
@@ -43,6 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import schemas
+from .._deprecation import OLD_SAMPLING_RATE, rename_key
 from ..dem.material import Material
 from .geometry import InclinedChute, ShearCell, inclined_chute, shear_cell
 
@@ -54,7 +55,7 @@ FACTORIES = {"shear_cell": shear_cell, "inclined_chute": inclined_chute}
 #: Density of the default material (the seed's, Table 1) [kg m^-3].
 DEFAULT_DENSITY = 1050.0
 #: Keys of the ``[run]`` table, as keyword arguments of :func:`basalseis.simulate`.
-RUN_KEYS = ("duration", "sample_rate", "out", "sampling")
+RUN_KEYS = ("duration", "sampling_rate", "out", "sampling")
 
 
 # --------------------------------------------------------------------------
@@ -122,8 +123,9 @@ def read_run(path):
     scene : ShearCell or InclinedChute
     run : dict
         The ``[run]`` table (empty without one): ``duration`` [s],
-        ``sample_rate`` [Hz], ``out`` (resolved against the file's folder),
-        ``sampling``; keyword arguments of :func:`basalseis.simulate`.
+        ``sampling_rate`` [Hz] (a file's ``sample_rate``, the old name, is
+        renamed, with a ``DeprecationWarning``), ``out`` (resolved against the
+        file's folder), ``sampling``; keyword arguments of :func:`basalseis.simulate`.
 
     Raises
     ------
@@ -133,7 +135,7 @@ def read_run(path):
     path = os.fspath(path)
     document = load_document(path)
     scene = scene_from_dict(document, source=path)
-    run = dict(document.get("run", {}))
+    run = _current_keys(dict(document.get("run", {})), f"{path} [run]")
     check_run(run, source=path)
     if "out" in run:
         run["out"] = os.fspath(Path(path).parent / run["out"])
@@ -150,6 +152,11 @@ def read_scene(path):
     return read_run(path)[0]
 
 
+def _current_keys(run, where):
+    """Run options with the old ``sample_rate`` spelled ``sampling_rate`` (one DeprecationWarning)."""
+    return rename_key(run, OLD_SAMPLING_RATE, "sampling_rate", where, stacklevel=3)
+
+
 def check_run(run, source=None):
     """Check run options (the ``[run]`` table, maybe with overrides).
 
@@ -157,17 +164,21 @@ def check_run(run, source=None):
     ------
     ValueError
         Naming the option: unknown key, wrong type or range, a non-finite
-        ``duration`` or ``sample_rate``, or a record holding no sample.
+        ``duration`` or ``sampling_rate``, a record holding no sample, or both
+        ``sampling_rate`` and its old name ``sample_rate``.
     """
     schemas.check({"kind": "shear_cell", "run": run}, "scene", source=source)
     head = f"{source}: " if source else ""
-    for key in ("duration", "sample_rate"):
+    if OLD_SAMPLING_RATE in run and "sampling_rate" in run:
+        raise ValueError(f"{head}run: give 'sampling_rate' only, not also its old name 'sample_rate'")
+    rate = "sampling_rate" if "sampling_rate" in run else OLD_SAMPLING_RATE
+    for key in ("duration", rate):
         if key in run and not math.isfinite(run[key]):
             raise ValueError(f"{head}run.{key} = {run[key]!r} must be finite")
-    if "duration" in run and "sample_rate" in run \
-            and round(run["duration"] * run["sample_rate"]) < 1:
+    if "duration" in run and rate in run \
+            and round(run["duration"] * run[rate]) < 1:
         raise ValueError(f"{head}run.duration = {run['duration']!r} s holds no sample at "
-                         f"run.sample_rate = {run['sample_rate']!r} Hz")
+                         f"run.{rate} = {run[rate]!r} Hz")
 
 
 # --------------------------------------------------------------------------
@@ -180,7 +191,9 @@ def scene_to_dict(scene, run=None):
     ----------
     scene : ShearCell or InclinedChute
     run : dict, optional
-        Run options (keys :data:`RUN_KEYS`); ``None`` values are left out.
+        Run options (keys :data:`RUN_KEYS`; ``sample_rate``, the old name of
+        ``sampling_rate``, is written as ``sampling_rate``, with a
+        ``DeprecationWarning``); ``None`` values are left out.
     """
     if not isinstance(scene, (ShearCell, InclinedChute)):
         raise TypeError(f"scene must be a ShearCell or InclinedChute, got "
@@ -194,6 +207,7 @@ def scene_to_dict(scene, run=None):
     if fluid is not None:
         document["fluid"] = {k: v for k, v in fluid.items() if v is not None}
     if run:
+        run = _current_keys(dict(run), "run")
         unknown = sorted(set(run) - set(RUN_KEYS))
         if unknown:
             raise ValueError(f"run: unknown option {unknown[0]!r} (allowed: "
@@ -215,7 +229,7 @@ def write_scene(scene, path, run=None):
     path : str or path
         The file to write (overwritten).
     run : dict, optional
-        ``duration`` [s], ``sample_rate`` [Hz], ``out`` (relative to the
+        ``duration`` [s], ``sampling_rate`` [Hz], ``out`` (relative to the
         file's folder when read back), ``sampling``.
 
     Returns

@@ -2,7 +2,7 @@
 
 :func:`simulate` is the one entry point::
 
-    ds = basalseis.simulate(scene, duration=1.0, sample_rate=100e3, out="run.nc",
+    ds = basalseis.simulate(scene, duration=1.0, sampling_rate=100e3, out="run.nc",
                             progress=True)
 
 Steps (seed: Simulation Setup, Wall Analyses):
@@ -16,9 +16,9 @@ Steps (seed: Simulation Setup, Wall Analyses):
    (``ds.attrs["steady"] = 0``).
 
 3. **Recording.** The time step is shortened to fit a whole number of steps
-   into each sample interval: ``dt = 1 / (sample_rate * n)`` with
-   ``n = ceil(dt_factor / (sample_rate * t_col))``, so ``dt <= t_col /
-   dt_factor`` and samples fall exactly at ``k / sample_rate``.  Each
+   into each sample interval: ``dt = 1 / (sampling_rate * n)`` with
+   ``n = ceil(dt_factor / (sampling_rate * t_col))``, so ``dt <= t_col /
+   dt_factor`` and samples fall exactly at ``k / sampling_rate``.  Each
    sample holds the force on the plate at that instant (the seed's
    method, the default ``sampling="instantaneous"``) and the mean over
    the preceding interval (``"mean"``, a boxcar
@@ -53,6 +53,7 @@ import numpy as np
 import xarray as xr
 
 from .. import __version__
+from .._deprecation import renamed, sampling_rate_of
 from ..errors import ResumeError
 from .geometry import InclinedChute, ShearCell
 from .runup import SteadyStateWarning, _progress, _rebuild, modal_mass, plate_resonance, prepare
@@ -62,10 +63,11 @@ __all__ = ["simulate", "steps_per_sample", "prepare", "SteadyStateWarning", "mod
            "plate_resonance"]
 
 
-def steps_per_sample(scene, sample_rate):
-    """Steps per sample interval: the smallest n with 1/(sample_rate n) <= t_col/dt_factor."""
+@renamed(sample_rate="sampling_rate")
+def steps_per_sample(scene, sampling_rate):
+    """Steps per sample interval: the smallest n with 1/(sampling_rate n) <= t_col/dt_factor."""
     dt = scene.material.timestep(scene.dt_factor)
-    return max(1, math.ceil(1.0 / (sample_rate * dt) * (1 - 1e-12)))
+    return max(1, math.ceil(1.0 / (sampling_rate * dt) * (1 - 1e-12)))
 
 
 # --------------------------------------------------------------------------
@@ -117,7 +119,7 @@ def _to_arrays(rec, sampling, tiles):
     return out
 
 
-def _attrs(scene, sim, info, sample_rate, n_per, sampling):
+def _attrs(scene, sim, info, sampling_rate, n_per, sampling):
     attrs = {}
     for key, value in scene.to_dict().items():
         if key == "fluid":
@@ -134,10 +136,10 @@ def _attrs(scene, sim, info, sample_rate, n_per, sampling):
             attrs[key] = value
     attrs.update({
         "scene": scene.kind,
-        "sample_rate": float(sample_rate),
+        "sampling_rate": float(sampling_rate),
         "sampling": sampling,
         "steps_per_sample": int(n_per),
-        "dt": float(1.0 / (sample_rate * n_per)),
+        "dt": float(1.0 / (sampling_rate * n_per)),
         "collision_time": scene.material.collision_time,
         "skin": sim.skin,
         "plate_area": scene.plate_area,
@@ -259,7 +261,7 @@ def _append_snapshots(nc, snaps):
     nc.sync()
 
 
-def _record_with_snapshots(sim, k, n_per, done, every, settings, sample_rate):
+def _record_with_snapshots(sim, k, n_per, done, every, settings, sampling_rate):
     """Record ``k`` samples, coarse-graining after every ``every``-th sample.
 
     The record is split at the snapshot instants; each piece ends on a
@@ -275,7 +277,7 @@ def _record_with_snapshots(sim, k, n_per, done, every, settings, sample_rate):
         pieces.append(sim.record(stop - pos, n_per))
         pos = stop
         if pos % every == 0:
-            snaps.append((pos // every - 1, pos / sample_rate, snapshot(sim, settings)))
+            snaps.append((pos // every - 1, pos / sampling_rate, snapshot(sim, settings)))
     rec = {key: np.concatenate([p[key] for p in pieces]) for key in pieces[0]}
     return rec, snaps
 
@@ -301,7 +303,8 @@ def _dataset(chunks, times, attrs, tiles):
     return xr.Dataset(variables, coords=coords, attrs=attrs)
 
 
-def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, resume=False,
+@renamed(sample_rate="sampling_rate")
+def simulate(scene, duration=1.0, sampling_rate=100e3, out=None, progress=False, resume=False,
              sampling="instantaneous", chunk_duration=None, steady_tolerance=0.05,
              max_blocks=20, rheology=False, rheology_interval=None, min_blocks=1, overwrite=False):
     """Run a scene to a steady state and record its force plate.
@@ -312,8 +315,9 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
         From :func:`basalseis.scenes.shear_cell` or :func:`~basalseis.scenes.inclined_chute`.
     duration : float
         Length of the record [s], > 0.
-    sample_rate : float
-        Sampling rate of the force plate [Hz], > 0 (seed: 100 kHz).
+    sampling_rate : float
+        Sampling rate of the force plate [Hz], > 0 (seed: 100 kHz); the old
+        keyword ``sample_rate`` still works, with a ``DeprecationWarning``.
     out : str or path, optional
         netCDF file the record is appended to as it is produced; a checkpoint
         is kept beside it (``out + ".checkpoint.npz"``), and during the
@@ -325,7 +329,7 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
         Continue a killed run from the checkpoint beside ``out``: the
         record's, or, if it was killed before its first chunk, the run-up's.
         The checkpoint must be of the same run: the same scene (material,
-        tiles and plate included), ``sample_rate``, ``sampling``,
+        tiles and plate included), ``sampling_rate``, ``sampling``,
         stationarity settings and coarse-graining settings (else
         ``ValueError`` naming what differs); ``duration`` may grow (the record
         is continued) but not fall below what is recorded.  A checkpoint
@@ -345,7 +349,7 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
         ``force_mean``).
     chunk_duration : float, optional
         Simulated time per appended chunk and checkpoint [s]; default
-        ``min(duration, max(duration / 20, 1000 / sample_rate))``.
+        ``min(duration, max(duration / 20, 1000 / sampling_rate))``.
     steady_tolerance : float
         Relative floor of the stationarity test (:mod:`basalseis.scenes.runup`, step 2): two
         consecutive blocks agree when each monitored quantity changes by at
@@ -400,7 +404,7 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
     """
     if not isinstance(scene, (ShearCell, InclinedChute)):
         raise TypeError(f"scene must be a ShearCell or InclinedChute, got {type(scene).__name__}")
-    for name, value in (("duration", duration), ("sample_rate", sample_rate)):
+    for name, value in (("duration", duration), ("sampling_rate", sampling_rate)):
         if isinstance(value, bool) or not isinstance(value, (int, float)) \
                 or not math.isfinite(value) or value <= 0:
             raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
@@ -417,13 +421,13 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
             raise ValueError(f"{name} must be a whole number >= 1, got {value!r}")
     if min_blocks > max_blocks:
         raise ValueError(f"min_blocks ({min_blocks}) must not exceed max_blocks ({max_blocks})")
-    n_per = steps_per_sample(scene, sample_rate)
-    n_samples = int(round(duration * sample_rate))
+    n_per = steps_per_sample(scene, sampling_rate)
+    n_samples = int(round(duration * sampling_rate))
     if n_samples < 1:
-        raise ValueError(f"duration ({duration} s) holds no sample at {sample_rate} Hz")
+        raise ValueError(f"duration ({duration} s) holds no sample at {sampling_rate} Hz")
     if chunk_duration is None:
-        chunk_duration = min(duration, max(duration / 20, 1000 / sample_rate))
-    chunk = max(1, int(round(chunk_duration * sample_rate)))
+        chunk_duration = min(duration, max(duration / 20, 1000 / sampling_rate))
+    chunk = max(1, int(round(chunk_duration * sampling_rate)))
     checkpoint = None if out is None else os.fspath(out) + ".checkpoint.npz"
     runup = None if out is None else os.fspath(out) + ".runup.npz"
     cg = None
@@ -438,12 +442,12 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
                 not math.isfinite(rheology_interval) or rheology_interval <= 0:
             raise ValueError(f"rheology_interval must be a finite time > 0 s, got "
                              f"{rheology_interval!r}")
-        every = max(1, int(round(rheology_interval * sample_rate)))
+        every = max(1, int(round(rheology_interval * sampling_rate)))
 
     done = 0
     key = None
     if out is not None:
-        key = _record_key(scene, sample_rate, sampling, steady_tolerance, max_blocks, min_blocks,
+        key = _record_key(scene, sampling_rate, sampling, steady_tolerance, max_blocks, min_blocks,
                           None if cg is None else (cg, every))
         _check_output(os.fspath(out), checkpoint, runup, resume, overwrite)
     if resume and checkpoint and os.path.exists(checkpoint):
@@ -463,33 +467,33 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
         sim, info = prepare(scene, progress=progress, steady_tolerance=steady_tolerance,
                             max_blocks=max_blocks, min_blocks=min_blocks, checkpoint=runup,
                             resume=resume)
-        sim.set_timestep(1.0 / (sample_rate * n_per))
-    attrs = _attrs(scene, sim, info, sample_rate, n_per, sampling)
+        sim.set_timestep(1.0 / (sampling_rate * n_per))
+    attrs = _attrs(scene, sim, info, sampling_rate, n_per, sampling)
     layout = None
     if cg is not None:
         from ..dem.coarse_grain import grid
 
         attrs.update(cg.to_attrs())
-        attrs["cg_interval"] = every / sample_rate
+        attrs["cg_interval"] = every / sampling_rate
         layout = (grid(sim.box[1], scene.diameter, cg), cg)
     nc = None if out is None else _open_netcdf(os.fspath(out), scene.tiles, attrs,
                                                resume and done > 0, layout)
     chunks, snaps, bar = [], [], _progress(duration, "recording", progress)
     if bar is not None:
-        bar.update(done / sample_rate)
+        bar.update(done / sampling_rate)
     try:
         while done < n_samples:
             k = min(chunk, n_samples - done)
             if cg is None:
                 rec = sim.record(k, n_per)
             else:
-                rec, new = _record_with_snapshots(sim, k, n_per, done, every, cg, sample_rate)
+                rec, new = _record_with_snapshots(sim, k, n_per, done, every, cg, sampling_rate)
                 if nc is not None:
                     _append_snapshots(nc, new)
                 else:
                     snaps.extend(new)
             arrays = _to_arrays(rec, sampling, scene.tiles)
-            times = (done + 1 + np.arange(k)) / sample_rate
+            times = (done + 1 + np.arange(k)) / sampling_rate
             if nc is not None:
                 _append(nc, done, arrays, times)
             else:
@@ -509,7 +513,7 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
                 if os.path.exists(runup):
                     os.remove(runup)  # the record's checkpoint supersedes the run-up's
             if bar is not None:
-                bar.update(k / sample_rate)
+                bar.update(k / sampling_rate)
     finally:
         if bar is not None:
             bar.close()
@@ -520,7 +524,7 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
             ds = stored.load()
         _check_complete(os.fspath(out), ds, done)
     else:
-        times = (1 + np.arange(n_samples)) / sample_rate
+        times = (1 + np.arange(n_samples)) / sampling_rate
         ds = _dataset(chunks, times, attrs, scene.tiles)
         if cg is not None:
             from ..dem.coarse_grain import snapshots_dataset
@@ -541,14 +545,16 @@ def simulate(scene, duration=1.0, sample_rate=100e3, out=None, progress=False, r
 RECORD_FORMAT = 1
 
 
-def _record_key(scene, sample_rate, sampling, steady_tolerance, max_blocks, min_blocks, coarse_graining):
+def _record_key(scene, sampling_rate, sampling, steady_tolerance, max_blocks, min_blocks, coarse_graining):
     """What a record's checkpoint must match to be resumed, as text: the scene (material,
     tiles, plates), the sampling and the run-up and coarse-graining settings.  ``duration``
     and ``chunk_duration`` are not in it: they change how long the record is and how it is
     written, not what it holds."""
     import json
 
-    settings = {"format": RECORD_FORMAT, "sample_rate": float(sample_rate), "sampling": str(sampling),
+    # "sample_rate", the old name, kept: checkpoints of earlier runs carry this key, and
+    # a changed key would refuse to resume them
+    settings = {"format": RECORD_FORMAT, "sample_rate": float(sampling_rate), "sampling": str(sampling),
                 "steady_tolerance": float(steady_tolerance), "max_blocks": int(max_blocks),
                 "min_blocks": int(min_blocks)}
     if coarse_graining is not None:
@@ -561,6 +567,10 @@ def _record_key(scene, sample_rate, sampling, steady_tolerance, max_blocks, min_
     return json.dumps({"scene": scene.to_dict(), "record": settings}, sort_keys=True, default=str)
 
 
+#: Keys of a record's checkpoint key under their names today (the stored key keeps the old one).
+_KEY_NAMES = {"sample_rate": "sampling_rate"}
+
+
 def _key_difference(mine, theirs):
     """The names of the scene and record settings in which two keys differ."""
     import json
@@ -569,7 +579,7 @@ def _key_difference(mine, theirs):
     differ = []
     for part in ("scene", "record"):
         a, b = mine.get(part) or {}, theirs.get(part) or {}
-        differ += sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
+        differ += sorted(_KEY_NAMES.get(k, k) for k in set(a) | set(b) if a.get(k) != b.get(k))
     return differ
 
 
@@ -652,7 +662,8 @@ def _check_complete(out, ds, done):
     """A record read back from ``out`` must hold ``done`` samples at their times, no fill values."""
     n = ds.sizes["time"]
     t = ds["time"].values
-    expected = np.arange(1, n + 1) / float(ds.attrs["sample_rate"])
+    # sampling_rate_of: a record begun by an earlier release and resumed holds the old attribute
+    expected = np.arange(1, n + 1) / float(sampling_rate_of(ds.attrs))
     if n != done or not np.allclose(t, expected, rtol=1e-9, atol=0.0):
         raise ResumeError(f"{out}: the record holds {n} samples (expected {done}) or times off the sample grid; "
                           f"it was written by another run: delete it and its checkpoint and start again")

@@ -382,7 +382,7 @@ def flow_force_psd(frequency, inertial_number=None, diameter=None, *, normal_str
     table : xarray.Dataset, str or path, optional
         Regime table; default the shipped one.
     run : xarray.Dataset, optional
-        A steady run Dataset (``force_y``, attrs ``sample_rate``,
+        A steady run Dataset (``force_y``, attrs ``sampling_rate``,
         ``plate_area``) to use instead of the table.
     scene : str
         Table rows to use: ``"shear_cell"`` (default) or ``"inclined_chute"``.
@@ -773,7 +773,8 @@ def passing_flow(force_psd_per_area, *, length, width, speed, distance, duration
     ]
     stats.basalseis = AttribDict({"output": output, "units": units, "green": psd.attrs["green"],
                                   "sensor": sensor_label, "motion": "Z", "azimuth": 90.0,
-                                  "source_sample_rate": sr, "periodic": False, "length": length,
+                                  "force_sampling_rate": sr, "periodic": False, "length": length,
+                                  "source_sample_rate": sr,  # force_sampling_rate's old name; goes later
                                   "width": width, "speed": speed, "distance": r0, "front_start": start})
     if resp is not None:
         stats.response = resp

@@ -83,6 +83,7 @@ import scipy.fft
 import xarray as xr
 
 from .. import __version__, checks
+from .._deprecation import renamed, sampling_rate_of
 from ..analysis import records, spectra
 from . import response as _response
 from .base import PASSBAND_FRACTION, antialias_gain, response_end
@@ -127,7 +128,7 @@ def _component_of_name(name):
     return match.group(1) if match else None
 
 
-def _forces(force, sample_rate):
+def _forces(force, force_sampling_rate):
     """Any accepted force input as ``(x, fs, given)``.
 
     Returns
@@ -139,6 +140,8 @@ def _forces(force, sample_rate):
     given : tuple of str
         The component letters that were supplied.
     """
+    if force_sampling_rate is not None:  # named as synthesize's argument, not the trace's sampling_rate
+        force_sampling_rate = checks.positive(force_sampling_rate, "force_sampling_rate", "Hz")
     series = {}
     if isinstance(force, xr.Dataset):
         present = [c for c in _COMPONENTS if f"force_{c}" in force.data_vars]
@@ -146,7 +149,7 @@ def _forces(force, sample_rate):
             raise ValueError(f"force: the Dataset has none of force_x, force_y, force_z; it has "
                              f"{sorted(map(str, force.data_vars))}")
         for c in present:
-            series[c], fs = records.force_series(force, sample_rate, c, name="force")
+            series[c], fs = records.force_series(force, force_sampling_rate, c, name="force")
     elif isinstance(force, xr.DataArray):
         if "component" in force.dims:
             if force.ndim != 2:
@@ -157,21 +160,21 @@ def _forces(force, sample_rate):
             if not present:
                 raise ValueError(f"force: the DataArray's components {labels} include none of 'x', 'y', 'z'")
             for c in present:
-                series[c], fs = records.force_series(force, sample_rate, c, name="force")
+                series[c], fs = records.force_series(force, force_sampling_rate, c, name="force")
         else:
             letter = _component_of_name(force.name) or "y"
-            series[letter], fs = records.force_series(force, sample_rate, name="force")
+            series[letter], fs = records.force_series(force, force_sampling_rate, name="force")
     else:
         arr = np.asarray(force)
         if arr.dtype.kind not in "iuf":
             raise TypeError(f"force must hold real numbers (N); got dtype {arr.dtype}")
-        if sample_rate is None:
-            raise ValueError("sample_rate is required (Hz, > 0) for a NumPy force array")
+        if force_sampling_rate is None:
+            raise ValueError("force_sampling_rate is required (Hz, > 0) for a NumPy force array")
         if arr.ndim == 1:
-            series["y"], fs = records.force_series(arr, sample_rate, name="force")
+            series["y"], fs = records.force_series(arr, force_sampling_rate, name="force")
         elif arr.ndim == 2 and arr.shape[1] == 3:
             for i, c in enumerate(_COMPONENTS):
-                series[c], fs = records.force_series(arr[:, i], sample_rate, name="force")
+                series[c], fs = records.force_series(arr[:, i], force_sampling_rate, name="force")
         else:
             hint = " (transpose it: force.T)" if arr.ndim == 2 and arr.shape[0] == 3 else ""
             raise ValueError(f"force must have shape (n,) for force_y or (n, 3) for force_x, force_y, force_z "
@@ -430,8 +433,9 @@ def _rate_ratio(fs, sr):
     return ratio.numerator, ratio.denominator
 
 
-def synthesize(force, sample_rate, green, response=None, output="VEL", network="XX", station="BSL01", location="",
-               sampling_rate=250.0, starttime=None, *, components="Z", periodic=True, coda=None):
+@renamed(sample_rate="force_sampling_rate")
+def synthesize(force, force_sampling_rate, green, response=None, output="VEL", network="XX", station="BSL01",
+               location="", sampling_rate=250.0, starttime=None, *, components="Z", periodic=True, coda=None):
     """Synthetic seismogram of a basal force record at a station.
 
     Parameters
@@ -444,9 +448,12 @@ def synthesize(force, sample_rate, green, response=None, output="VEL", network="
         (e.g. :func:`basalseis.analysis.upscale.field_force`) is the component its name
         ends in (``..._force_x``), else ``force_y``; a DataArray with a
         ``component`` dimension gives x, y and z. Means are removed.
-    sample_rate : float or None
+    force_sampling_rate : float or None
         Sampling rate of ``force`` (Hz), e.g. 100e3; None takes it from
-        ``attrs["sample_rate"]`` or a uniform ``time`` coordinate (s).
+        ``attrs["sampling_rate"]`` (``attrs["sample_rate"]`` in records of
+        earlier releases) or a uniform ``time`` coordinate (s).  The old
+        keyword ``sample_rate`` still works, with a ``DeprecationWarning``;
+        ``sampling_rate`` is the trace's rate, as in ObsPy.
     green : basalseis.seismic.green.Green
         Path from the plate to the station: ``green.transfer(f, motion)``
         gives the displacement per unit force (m/N) for each component.
@@ -465,7 +472,8 @@ def synthesize(force, sample_rate, green, response=None, output="VEL", network="
         (validated: ObsPy truncates longer codes silently in miniSEED).
         Default ``XX`` (the FDSN test network), ``BSL01``, empty.
     sampling_rate : float
-        Output sampling rate (Hz), at most ``sample_rate``; default 250 Hz,
+        Output sampling rate (Hz), the trace's ``stats.sampling_rate``, at
+        most ``force_sampling_rate``; default 250 Hz,
         a nodal geophone's.
     starttime : obspy.UTCDateTime or str, optional
         Time of the first sample, which is the time of the first force
@@ -524,13 +532,13 @@ def synthesize(force, sample_rate, green, response=None, output="VEL", network="
     from obspy import Stream, Trace, UTCDateTime
     from obspy.core.util import AttribDict
 
-    x, fs, given = _forces(force, sample_rate)
+    x, fs, given = _forces(force, force_sampling_rate)
     _check_green(green)
     motions = _motions(components)
     output = _output(output, response)
     sr = checks.positive(sampling_rate, "sampling_rate", "Hz")
     if sr > fs * (1 + 1e-12):
-        raise ValueError(f"sampling_rate ({sr:g} Hz) must not exceed the force's sample_rate ({fs:g} Hz)")
+        raise ValueError(f"sampling_rate ({sr:g} Hz) must not exceed the force's sampling rate ({fs:g} Hz)")
     _check_green_band(green, PASSBAND_FRACTION * 0.5 * sr, f"the trace's pass band at sampling_rate={sr:g} Hz")
     _, _, sensor_label, _ = _instrument(response)
     codes = [channel_code(sr, response, m, output) for m in motions]
@@ -607,7 +615,8 @@ def synthesize(force, sample_rate, green, response=None, output="VEL", network="
         ]
         stats.basalseis = AttribDict({
             "output": output, "units": out_units, "green": _green_label(green), "sensor": sensor_label,
-            "motion": motion, "source_sample_rate": fs, "periodic": bool(periodic),
+            "motion": motion, "force_sampling_rate": fs, "periodic": bool(periodic),
+            "source_sample_rate": fs,  # the old name of force_sampling_rate; goes in a later release
             "azimuth": float(getattr(green, "azimuth", 0.0) or 0.0),
         })
         if resp is not None:
@@ -954,7 +963,7 @@ def evolving_spectrogram(runs, footprint_area=4.0, *, green=None, response=None,
     ----------
     runs : sequence of xarray.Dataset
         Run Datasets with the ``component`` force (N) and attrs
-        ``sample_rate`` (Hz, the same for all), ``plate_area`` (m^2) and
+        ``sampling_rate`` (Hz, the same for all), ``plate_area`` (m^2) and
         ``inertial_number``.
     footprint_area : float
         Footprint A_p (m^2), > 0; default 4 m^2, the seed's.
@@ -990,9 +999,9 @@ def evolving_spectrogram(runs, footprint_area=4.0, *, green=None, response=None,
     missing = [i for i, r in enumerate(runs) if "inertial_number" not in r.attrs or "plate_area" not in r.attrs]
     if missing:
         raise ValueError(f"runs {missing} lack attrs['inertial_number'] or attrs['plate_area'] (m^2)")
-    rates = {float(r.attrs.get("sample_rate", float("nan"))) for r in runs}
+    rates = {float(sampling_rate_of(r.attrs, float("nan"))) for r in runs}
     if len(rates) != 1 or not np.isfinite(next(iter(rates))):
-        raise ValueError(f"runs must share attrs['sample_rate'] (Hz); got {sorted(rates)}")
+        raise ValueError(f"runs must share attrs['sampling_rate'] (Hz); got {sorted(rates)}")
     fs = next(iter(rates))
     if segment_duration is None:
         segment_duration = min(r.sizes["time"] for r in runs) / fs / 8.0
