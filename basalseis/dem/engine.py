@@ -50,7 +50,7 @@ from .plates import (move_rigid, rigid_contact_force, rigid_half_kick, tile_forc
                      wall_kinematics)
 
 __all__ = ["STATUS", "OVERLAP_LIMIT", "kick_drift", "pair_forces", "accelerations", "reduce_kick",
-           "step_block", "advance", "evaluate_forces", "elastic_energy"]
+           "step_block", "advance", "advance_kernel", "evaluate_forces", "elastic_energy"]
 
 #: Status codes returned by :func:`advance` in ``status[0]``.
 STATUS = {
@@ -373,11 +373,10 @@ def _pair_forces_for(frictional):
     return pair_forces_
 
 
-_PAIR_FORCES_FRICTIONAL = _pair_forces_for(True)
-_PAIR_FORCES_SMOOTH = _pair_forces_for(False)
+#: The variants of :func:`pair_forces` by ``frictional``.
+_PAIR_FORCES = {True: _pair_forces_for(True), False: _pair_forces_for(False)}
 
 
-@njit(**SERIAL)
 def pair_forces(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, fbuf,
                 tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, frictional, bad):
     """Contact forces of all listed pairs into per-chunk buffers.
@@ -391,13 +390,13 @@ def pair_forces(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, fbuf,
     zero on entry.  ``dt`` is the history increment time [s] (0 for a
     force evaluation that must not advance the tangential springs nor the
     contact flags ``touch``, see :mod:`basalseis.dem.contact`).
+
+    The compiled loop is chosen here by ``frictional`` (``_PAIR_FORCES``), so that
+    only the variant a scene uses compiles; :func:`advance` calls it directly.
     """
-    if frictional:
-        _PAIR_FORCES_FRICTIONAL(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows,
-                                fbuf, tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, bad)
-    else:
-        _PAIR_FORCES_SMOOTH(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows,
-                            fbuf, tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, bad)
+    kernel = _PAIR_FORCES[bool(frictional)]
+    kernel(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, fbuf, tbuf, box, periodic,
+           kn, c_e, kt, etat_ratio, mu, dt, bad)
 
 
 @njit(**KERNEL)
@@ -615,6 +614,16 @@ def reduce_kick(x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, grav
 
 
 @njit(**SERIAL)
+def _copy(src, dst):
+    """``dst[:] = src`` for 2-d arrays of one shape, as a loop: a slice assignment
+    would compile Numba's shape-mismatch error message (string formatting, seconds
+    of compilation) into :func:`advance`."""
+    for i in range(src.shape[0]):
+        for a in range(src.shape[1]):
+            dst[i, a] = src[i, a]
+
+
+@njit(**SERIAL)
 def _row_chunks(start, nchunk):
     """Split list rows into chunks of about equal pair count."""
     n = start.shape[0] - 1
@@ -680,14 +689,17 @@ def _worst(maxdisp, rigid, has_rigid):
 
 
 def _step_block_for(frictional):
-    """:func:`step_block` compiled for one value of ``frictional``."""
+    """:func:`step_block` compiled for one value of ``frictional``: its parallel
+    region, with that variant of the pair chunk inlined, and the serial kernel
+    that calls it (``frictional`` stays a run-time argument of both: the
+    particle pass takes it as :func:`reduce_kick` does)."""
     chunk = _PAIR_CHUNK[frictional]
 
     @njit(**PARALLEL)
-    def step_block_(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity, dt,
-                    box, periodic, x_build, half_skin2, start, nbr, hist, touch, rows, fbuf,
-                    tbuf, bounds, walls, law, plates, maxdisp, bad, fext, flags, counter):
-        """See :func:`step_block`."""
+    def region_(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity, dt,
+                box, periodic, x_build, half_skin2, start, nbr, hist, touch, rows, fbuf,
+                tbuf, bounds, walls, law, plates, maxdisp, bad, fext, flags, counter):
+        """The parallel region of :func:`step_block`."""
         kn, c_e, kt, etat_ratio, mu = law
         # the particle pass's flags as run-time values, as reduce_kick has them
         smooth_or_not, kick = flags
@@ -743,14 +755,45 @@ def _step_block_for(frictional):
                 if fused and _worst(maxdisp, rigid, has_rigid) > half_skin2:
                     break  # the list must be rebuilt
 
+    @njit(**SERIAL)
+    def step_block_(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity, dt, box,
+                    periodic, x_build, half_skin2, start, nbr, hist, touch, rows, fbuf, tbuf,
+                    bounds, walls, law, plates, maxdisp, bad, fext, frictional):
+        """See :func:`step_block`."""
+        nchunk = bounds.shape[0] - 1
+        # counter[0]: tasks done; counter[LINE (k + 1)]: the last phase whose task k was
+        # taken (k = nchunk: the plates' task); counter[LINE (nchunk + 2)]: a wait gave up
+        counter = np.zeros(LINE * (nchunk + 3), np.int64)
+        flags = (frictional, True)
+        region_(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity, dt, box,
+                periodic, x_build, half_skin2, start, nbr, hist, touch, rows, fbuf, tbuf, bounds,
+                walls, law, plates, maxdisp, bad, fext, flags, counter)
+        if counter[LINE * (nchunk + 2)] != 0:
+            raise RuntimeError("step_block: a worker of the parallel region did not finish its "
+                               "task within basalseis.dem.atomics.WAIT_LIMIT_S (it raised, or "
+                               "the machine is out of memory); the run stopped")
+        # which phase the block stopped after, from the number of tasks done
+        after = plates[0].shape[0] > 0 or plates[4].shape[0] > 0
+        done = counter[0]
+        end = 0
+        for j in range(s0, last + 1):
+            end += nchunk
+            if done == end:
+                return j, False
+            end += nchunk
+            if after:
+                end += 1
+            if done == end:
+                return j, True
+        raise RuntimeError("step_block: the count of tasks done matches no phase (a bug)")
+
     return step_block_
 
 
-_STEP_BLOCK_FRICTIONAL = _step_block_for(True)
-_STEP_BLOCK_SMOOTH = _step_block_for(False)
+#: The variants of :func:`step_block` by ``frictional``.
+_STEP_BLOCK = {True: _step_block_for(True), False: _step_block_for(False)}
 
 
-@njit(**SERIAL)
 def step_block(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity, dt, box,
                periodic, x_build, half_skin2, start, nbr, hist, touch, rows, fbuf, tbuf,
                bounds, walls, law, plates, maxdisp, bad, fext, frictional):
@@ -793,42 +836,165 @@ def step_block(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity
     of a two-thread step (benchmarks/README.md, "Fork and join: one parallel
     region for many steps").
     """
-    nchunk = bounds.shape[0] - 1
-    # counter[0]: tasks done; counter[LINE (k + 1)]: the last phase whose task k was
-    # taken (k = nchunk: the plates' task); counter[LINE (nchunk + 2)]: a wait gave up
-    counter = np.zeros(LINE * (nchunk + 3), np.int64)
-    flags = (frictional, True)
-    if frictional:
-        _STEP_BLOCK_FRICTIONAL(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity,
-                               dt, box, periodic, x_build, half_skin2, start, nbr, hist, touch,
-                               rows, fbuf, tbuf, bounds, walls, law, plates, maxdisp, bad, fext,
-                               flags, counter)
-    else:
-        _STEP_BLOCK_SMOOTH(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity,
-                           dt, box, periodic, x_build, half_skin2, start, nbr, hist, touch,
-                           rows, fbuf, tbuf, bounds, walls, law, plates, maxdisp, bad, fext,
-                           flags, counter)
-    if counter[LINE * (nchunk + 2)] != 0:
-        raise RuntimeError("step_block: a worker of the parallel region did not finish its "
-                           "task within basalseis.dem.atomics.WAIT_LIMIT_S (it raised, or "
-                           "the machine is out of memory); the run stopped")
-    # which phase the block stopped after, from the number of tasks done
-    after = plates[0].shape[0] > 0 or plates[4].shape[0] > 0
-    done = counter[0]
-    end = 0
-    for j in range(s0, last + 1):
-        end += nchunk
-        if done == end:
-            return j, False
-        end += nchunk
-        if after:
-            end += 1
-        if done == end:
-            return j, True
-    raise RuntimeError("step_block: the count of tasks done matches no phase (a bug)")
+    kernel = _STEP_BLOCK[bool(frictional)]
+    return kernel(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity, dt, box,
+                  periodic, x_build, half_skin2, start, nbr, hist, touch, rows, fbuf, tbuf,
+                  bounds, walls, law, plates, maxdisp, bad, fext, frictional)
 
 
-@njit(**SERIAL)
+def _advance_for(frictional, wet, blocks):
+    """:func:`advance` compiled for one kind of scene, so that a scene compiles only
+    the kernels it calls: the ``frictional`` variants of :func:`step_block` and
+    :func:`pair_forces`, the fluid kernels only when ``wet``, and
+    :func:`step_block` only when ``blocks`` (one region per run of steps: a dry
+    scene with ``System.one_region``).  ``frictional`` is also passed at run
+    time, as the particle pass takes it."""
+    step_block_ = _STEP_BLOCK[frictional]
+    pair_forces_ = _PAIR_FORCES[frictional]
+
+    @njit(**SERIAL)
+    def advance_(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, dt,
+                 box, periodic, ncell, skin, x_build, start, nbr, hist, touch, rows, fbuf, tbuf,
+                 bounds, kn, c_e, kt, etat_ratio, mu, frictional,
+                 wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf, plates, record, status,
+                 fluid, one_region):
+        """See :func:`advance`."""
+        plate_idx, plate_tile, on_plate, tile_now, tile_acc, rigid_idx, rigid = plates
+        n_per_sample, rec_inst, rec_mean, rec_wall, rec_top, mark, count = record
+        fparams, fcells, fext, fdiag = fluid
+        nsub = int(fparams[P_NSUB]) if wet else 0
+        has_plate = plate_idx.shape[0] > 0
+        has_rigid = rigid_idx.shape[0] > 0
+        nchunk = bounds.shape[0] - 1
+        maxdisp = np.zeros(nchunk)
+        bad = np.zeros((nchunk, 2), np.int64)
+        half_skin2 = 0.25 * skin * skin
+        acc = np.empty((x.shape[0], 6))
+        accelerations(f, tq, invm, invi, radius, gravity, acc)
+        status[0] = 0
+        walls = (wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf)
+        law = (kn, c_e, kt, etat_ratio, mu)
+        after = (plate_idx, plate_tile, tile_now, tile_acc, rigid_idx, rigid)
+        fused = False
+        # int64 from the start: with the literal 0, type inference would first see
+        # s: Literal[int](0) and compile step_block_ once more for that type
+        s = np.int64(0)
+        # reduce_kick's flag as a run-time bool, as evaluate_forces_ passes its False:
+        # literals would compile it once for the steps and once for the force evaluation
+        kick = np.bool_(True)
+        while s < nsteps:
+            if not fused:
+                kick_drift(x, v, w, f, tq, invm, invi, fixed, gravity, dt, box, periodic, x_build,
+                           half_skin2, bounds, maxdisp, bad, fext)
+                if has_rigid:
+                    rigid_half_kick(rigid, dt)
+                    move_rigid(x, v, rigid_idx, rigid, dt, box, periodic)
+            # here: positions at t + dt, half-step velocities, forces of time t
+            code, particle = _first_bad(bad)
+            if code != 0:
+                _report(status, code, step0 + s, particle)
+                return start, nbr, hist, touch, rows, s
+            worst = maxdisp.max()
+            if has_rigid:
+                worst = max(worst, rigid[6] ** 2 + rigid[7] ** 2 + rigid[8] ** 2)
+            if worst > half_skin2:
+                start, nbr, hist, touch = build(x, radius, fixed, box, periodic, ncell, skin,
+                                                start, nbr, hist, touch, frictional)
+                rows = _row_chunks(start, nchunk)
+                _copy(x, x_build)
+                maxdisp[:] = 0.0
+                rigid[6:9] = 0.0
+                status[3] += 1
+            last = nsteps - 1  # the last step before the next sample instant, or the last
+            if n_per_sample > 0:
+                last = min(last, (s // n_per_sample + 1) * n_per_sample - 1)
+            if blocks and last > s:
+                s0 = s
+                s, complete = step_block_(s, last, x, v, w, f, tq, acc, invm, invi, radius, fixed,
+                                          gravity, dt, box, periodic, x_build, half_skin2, start,
+                                          nbr, hist, touch, rows, fbuf, tbuf, bounds, walls, law,
+                                          after, maxdisp, bad, fext, frictional)
+                status[4] += s - s0 + 1
+                if not complete:
+                    code, particle = _first_bad(bad)
+                    _report(status, code, step0 + s, particle)
+                    return start, nbr, hist, touch, rows, s
+                sample = n_per_sample > 0 and (s + 1) % n_per_sample == 0
+                fused = s + 1 < nsteps and not sample
+                posted = True  # the plates are done (_after_kick)
+            else:
+                pair_forces_(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows,
+                             fbuf, tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, bad)
+                code, particle = _first_bad(bad)
+                if code != 0:
+                    _report(status, code, step0 + s, particle)
+                    return start, nbr, hist, touch, rows, s
+                if wet:
+                    fluid_forces(x, v, radius, fixed, fparams, fcells, fext, dt, fdiag)
+                    fdiag[D_TIME] += dt
+                    if (step0 + s + 1) % nsub == 0:
+                        fluid_step(x, v, radius, fparams, fcells, gravity, fdiag, status)
+                        if status[0] != 0:
+                            status[1] = step0 + s
+                            return start, nbr, hist, touch, rows, s
+                sample = n_per_sample > 0 and (s + 1) % n_per_sample == 0
+                fused = s + 1 < nsteps and not sample
+                reduce_kick(x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt,
+                            bounds, wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
+                            kn, c_e, kt, etat_ratio, mu, dt, frictional, kick, bad,
+                            fused, box, periodic, x_build, half_skin2, maxdisp, fext)
+                posted = False
+            if has_rigid and not posted:
+                rigid_contact_force(f, rigid_idx, rigid)
+                rigid_half_kick(rigid, dt)
+            if has_plate and not posted:
+                tile_now[:] = 0.0
+                tile_forces(f, plate_idx, plate_tile, tile_now)
+                tile_acc += tile_now
+            if sample:
+                k = count[0]
+                _copy(tile_now, rec_inst[k])
+                _copy(tile_acc / n_per_sample, rec_mean[k])
+                tile_acc[:] = 0.0
+                wall_kinematics(x, v, radius, invm, on_plate, start, nbr, box, periodic, mark,
+                                k + 1, rec_wall[k])
+                rec_top[k, 0] = rigid[9]
+                rec_top[k, 1] = rigid[1]
+                rec_top[k, 2] = rigid[10]
+                rec_top[k, 3] = rigid[11]
+                count[0] = k + 1
+            if fused and has_rigid and not posted:
+                rigid_half_kick(rigid, dt)
+                move_rigid(x, v, rigid_idx, rigid, dt, box, periodic)
+            if not fused:
+                code, particle = _first_bad(bad)
+                if code != 0:
+                    _report(status, code, step0 + s, particle)
+                    return start, nbr, hist, touch, rows, s + 1
+            s += 1
+        return start, nbr, hist, touch, rows, nsteps
+
+    return advance_
+
+
+#: The variants of :func:`advance` by ``(frictional, wet, blocks)``; a submerged scene
+#: never runs in blocks.
+_ADVANCE = {(frictional, wet, blocks): _advance_for(frictional, wet, blocks)
+            for frictional in (True, False) for wet in (True, False) for blocks in (True, False)
+            if not (wet and blocks)}
+
+
+def advance_kernel(frictional, wet, one_region):
+    """The compiled :func:`advance` for a scene: with or without friction, submerged
+    (``wet``, the fluid arrays not empty) or dry, and one region per run of steps
+    (``one_region``, dry scenes only) or two per step.
+
+    Selecting it here, in Python, means a run compiles only what its scene
+    calls (benchmarks/README.md, "First compilation")."""
+    wet = bool(wet)
+    return _ADVANCE[(bool(frictional), wet, bool(one_region) and not wet)]
+
+
 def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, dt,
             box, periodic, ncell, skin, x_build, start, nbr, hist, touch, rows, fbuf, tbuf,
             bounds, kn, c_e, kt, etat_ratio, mu, frictional,
@@ -872,121 +1038,46 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
     -------
     start, nbr, hist, touch, rows, steps_done
     """
-    plate_idx, plate_tile, on_plate, tile_now, tile_acc, rigid_idx, rigid = plates
-    n_per_sample, rec_inst, rec_mean, rec_wall, rec_top, mark, count = record
-    fparams, fcells, fext, fdiag = fluid
-    wet = fext.shape[0] > 0
-    nsub = int(fparams[P_NSUB]) if wet else 0
-    has_plate = plate_idx.shape[0] > 0
-    has_rigid = rigid_idx.shape[0] > 0
-    nchunk = bounds.shape[0] - 1
-    maxdisp = np.zeros(nchunk)
-    bad = np.zeros((nchunk, 2), np.int64)
-    half_skin2 = 0.25 * skin * skin
-    acc = np.empty((x.shape[0], 6))
-    accelerations(f, tq, invm, invi, radius, gravity, acc)
-    status[0] = 0
-    fused = False
-    walls = (wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf)
-    law = (kn, c_e, kt, etat_ratio, mu)
-    after = (plate_idx, plate_tile, tile_now, tile_acc, rigid_idx, rigid)
-    blocks = one_region and not wet
-    s = 0
-    while s < nsteps:
-        if not fused:
-            kick_drift(x, v, w, f, tq, invm, invi, fixed, gravity, dt, box, periodic, x_build,
-                       half_skin2, bounds, maxdisp, bad, fext)
-            if has_rigid:
-                rigid_half_kick(rigid, dt)
-                move_rigid(x, v, rigid_idx, rigid, dt, box, periodic)
-        # here: positions at t + dt, half-step velocities, forces of time t
+    kernel = advance_kernel(frictional, fluid[2].shape[0] > 0, one_region)
+    return kernel(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, dt,
+                  box, periodic, ncell, skin, x_build, start, nbr, hist, touch, rows, fbuf, tbuf,
+                  bounds, kn, c_e, kt, etat_ratio, mu, frictional,
+                  wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf, plates, record, status,
+                  fluid, one_region)
+
+
+def _evaluate_forces_for(frictional):
+    """:func:`evaluate_forces` compiled for one value of ``frictional`` (it calls that
+    variant of :func:`pair_forces` only)."""
+    pair_forces_ = _PAIR_FORCES[frictional]
+
+    @njit(**SERIAL)
+    def evaluate_forces_(x, v, w, f, tq, invm, invi, radius, fixed, gravity, box, periodic,
+                         start, nbr, hist, touch, rows, fbuf, tbuf, bounds, kn, c_e, kt,
+                         etat_ratio, mu, frictional, wall_axis, wall_pos, wall_sign, wall_hist,
+                         wall_fbuf, status):
+        """See :func:`evaluate_forces`."""
+        nchunk = bounds.shape[0] - 1
+        bad = np.zeros((nchunk, 2), np.int64)
+        acc = np.zeros((x.shape[0], 6))  # dt = 0: the prediction is not used
+        pair_forces_(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, fbuf,
+                     tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, 0.0, bad)
+        # kick and drift as run-time bools: the compiled reduce_kick of the steps
+        reduce_kick(x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, gravity, 0.0,
+                    bounds, wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
+                    kn, c_e, kt, etat_ratio, mu, 0.0, frictional, np.bool_(False), bad,
+                    np.bool_(False), box, periodic, x, 0.0, np.zeros(nchunk), np.zeros((0, 3)))
         code, particle = _first_bad(bad)
-        if code != 0:
-            _report(status, code, step0 + s, particle)
-            return start, nbr, hist, touch, rows, s
-        worst = maxdisp.max()
-        if has_rigid:
-            worst = max(worst, rigid[6] ** 2 + rigid[7] ** 2 + rigid[8] ** 2)
-        if worst > half_skin2:
-            start, nbr, hist, touch = build(x, radius, fixed, box, periodic, ncell, skin,
-                                            start, nbr, hist, touch, frictional)
-            rows = _row_chunks(start, nchunk)
-            x_build[:] = x
-            maxdisp[:] = 0.0
-            rigid[6:9] = 0.0
-            status[3] += 1
-        last = nsteps - 1  # the last step before the next sample instant, or the last
-        if n_per_sample > 0:
-            last = min(last, (s // n_per_sample + 1) * n_per_sample - 1)
-        if blocks and last > s:
-            s0 = s
-            s, complete = step_block(s, last, x, v, w, f, tq, acc, invm, invi, radius, fixed,
-                                     gravity, dt, box, periodic, x_build, half_skin2, start,
-                                     nbr, hist, touch, rows, fbuf, tbuf, bounds, walls, law,
-                                     after, maxdisp, bad, fext, frictional)
-            status[4] += s - s0 + 1
-            if not complete:
-                code, particle = _first_bad(bad)
-                _report(status, code, step0 + s, particle)
-                return start, nbr, hist, touch, rows, s
-            sample = n_per_sample > 0 and (s + 1) % n_per_sample == 0
-            fused = s + 1 < nsteps and not sample
-            posted = True  # the plates are done (_after_kick)
-        else:
-            pair_forces(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows,
-                        fbuf, tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, frictional,
-                        bad)
-            code, particle = _first_bad(bad)
-            if code != 0:
-                _report(status, code, step0 + s, particle)
-                return start, nbr, hist, touch, rows, s
-            if wet:
-                fluid_forces(x, v, radius, fixed, fparams, fcells, fext, dt, fdiag)
-                fdiag[D_TIME] += dt
-                if (step0 + s + 1) % nsub == 0:
-                    fluid_step(x, v, radius, fparams, fcells, gravity, fdiag, status)
-                    if status[0] != 0:
-                        status[1] = step0 + s
-                        return start, nbr, hist, touch, rows, s
-            sample = n_per_sample > 0 and (s + 1) % n_per_sample == 0
-            fused = s + 1 < nsteps and not sample
-            reduce_kick(x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt,
-                        bounds, wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
-                        kn, c_e, kt, etat_ratio, mu, dt, frictional, True, bad,
-                        fused, box, periodic, x_build, half_skin2, maxdisp, fext)
-            posted = False
-        if has_rigid and not posted:
-            rigid_contact_force(f, rigid_idx, rigid)
-            rigid_half_kick(rigid, dt)
-        if has_plate and not posted:
-            tile_now[:] = 0.0
-            tile_forces(f, plate_idx, plate_tile, tile_now)
-            tile_acc += tile_now
-        if sample:
-            k = count[0]
-            rec_inst[k] = tile_now
-            rec_mean[k] = tile_acc / n_per_sample
-            tile_acc[:] = 0.0
-            wall_kinematics(x, v, radius, invm, on_plate, start, nbr, box, periodic, mark,
-                            k + 1, rec_wall[k])
-            rec_top[k, 0] = rigid[9]
-            rec_top[k, 1] = rigid[1]
-            rec_top[k, 2] = rigid[10]
-            rec_top[k, 3] = rigid[11]
-            count[0] = k + 1
-        if fused and has_rigid and not posted:
-            rigid_half_kick(rigid, dt)
-            move_rigid(x, v, rigid_idx, rigid, dt, box, periodic)
-        if not fused:
-            code, particle = _first_bad(bad)
-            if code != 0:
-                _report(status, code, step0 + s, particle)
-                return start, nbr, hist, touch, rows, s + 1
-        s += 1
-    return start, nbr, hist, touch, rows, nsteps
+        status[0] = code
+        status[2] = particle
+
+    return evaluate_forces_
 
 
-@njit(**SERIAL)
+#: The variants of :func:`evaluate_forces` by ``frictional``.
+_EVALUATE_FORCES = {True: _evaluate_forces_for(True), False: _evaluate_forces_for(False)}
+
+
 def evaluate_forces(x, v, w, f, tq, invm, invi, radius, fixed, gravity, box, periodic,
                     start, nbr, hist, touch, rows, fbuf, tbuf, bounds, kn, c_e, kt, etat_ratio,
                     mu, frictional, wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
@@ -994,19 +1085,12 @@ def evaluate_forces(x, v, w, f, tq, invm, invi, radius, fixed, gravity, box, per
     """Forces and torques at the current state, without moving or advancing history.
 
     The springs of wall contacts that no longer overlap are cleared (pairs'
-    springs are cleared by :meth:`basalseis.dem.System._prepare`)."""
-    nchunk = bounds.shape[0] - 1
-    bad = np.zeros((nchunk, 2), np.int64)
-    acc = np.zeros((x.shape[0], 6))  # dt = 0: the prediction is not used
-    pair_forces(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, fbuf,
-                tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, 0.0, frictional, bad)
-    reduce_kick(x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, gravity, 0.0, bounds,
-                wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
-                kn, c_e, kt, etat_ratio, mu, 0.0, frictional, False, bad,
-                False, box, periodic, x, 0.0, np.zeros(nchunk), np.zeros((0, 3)))
-    code, particle = _first_bad(bad)
-    status[0] = code
-    status[2] = particle
+    springs are cleared by :meth:`basalseis.dem.System._prepare`).  The compiled
+    kernel is chosen by ``frictional`` (``_EVALUATE_FORCES``)."""
+    _EVALUATE_FORCES[bool(frictional)](
+        x, v, w, f, tq, invm, invi, radius, fixed, gravity, box, periodic, start, nbr, hist,
+        touch, rows, fbuf, tbuf, bounds, kn, c_e, kt, etat_ratio, mu, frictional, wall_axis,
+        wall_pos, wall_sign, wall_hist, wall_fbuf, status)
 
 
 @njit(**SERIAL)
@@ -1015,14 +1099,13 @@ def elastic_energy(x, radius, start, nbr, hist, box, periodic, kn, kt, frictiona
     """Elastic energy stored in contacts [J]: sum 1/2 kn delta^2 + 1/2 kt |xi|^2."""
     energy = 0.0
     n = x.shape[0]
+    hbox = half_box(box, periodic)
     for i in range(n):
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
             d2 = 0.0
             for a in range(3):
-                d = x[j, a] - x[i, a]
-                if periodic[a]:
-                    d -= box[a] * np.rint(d / box[a])
+                d = min_image(x[j, a] - x[i, a], box[a], hbox[a])
                 d2 += d * d
             delta = radius[i] + radius[j] - np.sqrt(d2)
             if delta > 0.0:

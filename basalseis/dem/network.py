@@ -28,6 +28,7 @@ import numpy as np
 
 from .._numba import SERIAL, njit
 from .contact import contact, damping_coefficient
+from .neighbours import half_box, min_image
 
 __all__ = ["list_contacts"]
 
@@ -81,18 +82,13 @@ def list_contacts(x, v, w, radius, invm, start, nbr, hist, box, periodic, kn, c_
     """
     n = x.shape[0]
     m = 0
+    hbox = half_box(box, periodic)
     for i in range(n):
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
-            d0 = x[j, 0] - x[i, 0]
-            d1 = x[j, 1] - x[i, 1]
-            d2 = x[j, 2] - x[i, 2]
-            if periodic[0]:
-                d0 -= box[0] * np.rint(d0 / box[0])
-            if periodic[1]:
-                d1 -= box[1] * np.rint(d1 / box[1])
-            if periodic[2]:
-                d2 -= box[2] * np.rint(d2 / box[2])
+            d0 = min_image(x[j, 0] - x[i, 0], box[0], hbox[0])
+            d1 = min_image(x[j, 1] - x[i, 1], box[1], hbox[1])
+            d2 = min_image(x[j, 2] - x[i, 2], box[2], hbox[2])
             rsum = radius[i] + radius[j]
             dist2 = d0 * d0 + d1 * d1 + d2 * d2
             if dist2 >= rsum * rsum:

@@ -36,9 +36,9 @@ the last step.
 
 #: Length of the ``rigid`` state array of the top plate.
 RIGID_SIZE = 19
-import numpy as np
 
 from .._numba import SERIAL, njit
+from .neighbours import half_box, min_image
 
 __all__ = ["RIGID_SIZE", "tile_forces", "rigid_contact_force", "rigid_half_kick", "move_rigid",
            "wall_kinematics"]
@@ -118,6 +118,7 @@ def wall_kinematics(x, v, radius, invm, on_plate, start, nbr, box, periodic, mar
     """
     for q in range(7):
         out[q] = 0.0
+    hbox = half_box(box, periodic)
     for i in range(start.shape[0] - 1):
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
@@ -128,9 +129,7 @@ def wall_kinematics(x, v, radius, invm, on_plate, start, nbr, box, periodic, mar
                 continue
             d2 = 0.0
             for a in range(3):
-                d = x[j, a] - x[i, a]
-                if periodic[a]:
-                    d -= box[a] * np.rint(d / box[a])
+                d = min_image(x[j, a] - x[i, a], box[a], hbox[a])
                 d2 += d * d
             rsum = radius[i] + radius[j]
             if d2 < rsum * rsum:

@@ -1118,7 +1118,9 @@ class System:
             done = 0
             while done < steps:
                 k = min(block, steps - done)
-                with _numba.compile_notice(engine.advance, "the DEM kernels"):  # silent once compiled
+                kernel = engine.advance_kernel(self.material.frictional, self._fext.shape[0] > 0,
+                                               self.one_region)
+                with _numba.compile_notice(kernel, "the DEM kernels"):  # silent once compiled
                     self._prepare()
                     self._advance_once(k, record)
                 done += k
