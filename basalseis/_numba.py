@@ -18,6 +18,7 @@ and are not touched: clear them yourself after an upgrade.
 for a NaN or an infinity (reassociation folds ``total - total`` to 0, so that
 test would not do).
 """
+import collections
 import contextlib
 import os
 
@@ -124,8 +125,12 @@ TBB = _load_tbb()
 SPIN = _spins()
 
 import numba  # noqa: E402
+import numba.extending  # noqa: E402
 
-FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
+#: LLVM fast-math flags of every kernel, as a dict (not a set): Numba pickles a
+#: closure kernel's options into its cache key (:func:`stable_uuid`), and a set of
+#: strings pickles in an order that changes from process to process.
+FASTMATH = {"nsz": True, "arcp": True, "contract": True, "afn": True, "reassoc": True}
 
 #: The package directory whose ``__pycache__`` folders hold the cached kernels.
 PACKAGE = Path(__file__).resolve().parent
@@ -204,8 +209,50 @@ SERIAL = dict(cache=True, fastmath=FASTMATH)
 #: Options for kernels with ``prange`` loops.
 PARALLEL = dict(cache=True, fastmath=FASTMATH, parallel=True)
 
-njit = numba.njit
 prange = numba.prange
+
+#: How many kernels of each ``module.qualname`` :func:`njit` has made in this process.
+_MADE = collections.Counter()
+
+
+def stable_uuid(obj):
+    """Give a Numba dispatcher or intrinsic a uuid fixed by its module, name and rank.
+
+    Numba keys the on-disk cache of a closure (a kernel made by a factory, such
+    as the variants of :mod:`basalseis.dem.engine`) by a pickle of its closure
+    cells, and a pickled dispatcher or intrinsic carries its uuid, random per
+    process by default: each process would miss the cache and compile the
+    variant anew.  The uuid set here is ``basalseis:<module>.<qualname>:<k>``,
+    ``k`` counting the objects of that name made so far, which is the same in
+    every process because the modules make their kernels at import, in a
+    fixed order.  Two variants of one name still differ in their pickles (the
+    closure's own cells), so they never share a cache entry.  Returns ``obj``.
+    """
+    func = getattr(obj, "py_func", None) or getattr(obj, "_defn", None)
+    if func is None or not hasattr(obj, "_set_uuid"):
+        return obj
+    name = f"{func.__module__}.{func.__qualname__}"
+    _MADE[name] += 1
+    try:
+        obj._set_uuid(f"basalseis:{name}:{_MADE[name]}")
+    except AssertionError:  # already has one (it was pickled): keep it
+        pass
+    return obj
+
+
+def njit(*args, **options):
+    """``numba.njit`` whose dispatchers have a stable uuid (:func:`stable_uuid`).
+
+    Used as ``@njit(**SERIAL)`` or ``@njit``, like ``numba.njit``."""
+    if args and callable(args[0]) and not options:
+        return stable_uuid(numba.njit(args[0]))
+    decorate = numba.njit(*args, **options)
+    return lambda func: stable_uuid(decorate(func))
+
+
+def intrinsic(func):
+    """``numba.extending.intrinsic`` with a stable uuid (:func:`stable_uuid`)."""
+    return stable_uuid(numba.extending.intrinsic(func))
 
 
 def _cache_index_exists(dispatcher):
@@ -227,8 +274,8 @@ COMPILE_NOTICE_INTERVAL = 15.0
 def compile_notice(dispatcher, label, stream=None, delay=None, interval=None):
     """Say on stderr that kernels are compiling while the first call of ``dispatcher`` runs.
 
-    A first run after an install or an upgrade compiles the engine for 1-3
-    minutes on 2 cores (benchmarks/README.md, "First compilation") and
+    A first run after an install or an upgrade compiles the kernels its scene
+    calls for about a minute on 2 cores (benchmarks/README.md, "First compilation") and
     would look hung.  When ``dispatcher`` has no compiled signature in this
     process: if its cache index is missing, a one-line notice is printed at
     once; if it exists, only
@@ -257,7 +304,7 @@ def compile_notice(dispatcher, label, stream=None, delay=None, interval=None):
         if stop.wait(wait):
             return
         shown.append(True)
-        print(f"basalseis: compiling {label} (once after an install or upgrade: 1-3 minutes on 2 cores; "
+        print(f"basalseis: compiling {label} (once after an install or upgrade: about a minute on 2 cores; "
               f"cached for later runs) ...", file=stream, flush=True)
         while not stop.wait(interval):
             print(f"basalseis: ... still compiling ({time.monotonic() - start:.0f} s)", file=stream, flush=True)

@@ -117,8 +117,18 @@ out = {name: len(k.signatures) for name, k in kernels.items()}
 out["advance"] = {repr(key): len(k.signatures) for key, k in engine._ADVANCE.items()}
 # the parallel region inside the step block: one dispatcher, one signature
 out["region"] = len(compiled["basalseis.dem.engine._step_block_for.<locals>.region_"])
+out["compiled"] = sorted(compiled)
 print(json.dumps(out))
 """
+
+
+def _run_dry_smooth(tmp_path, hash_seed):
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba-cache"), NUMBA_NUM_THREADS="1",
+               PYTHONHASHSEED=str(hash_seed))
+    done = subprocess.run([sys.executable, "-c", _DRY_SMOOTH], capture_output=True, text=True,
+                          env=env, timeout=1500, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout.strip().splitlines()[-1])
 
 
 @pytest.mark.slow  # a cold compile of the dry engine: 1-2 minutes on 2 busy cores
@@ -126,12 +136,13 @@ def test_dry_scene_compiles_neither_fluid_nor_coarse_graining_nor_friction(tmp_p
     """A dry frictionless scene run without rheology, on an empty cache: the fluid,
     coarse-graining and contact-listing kernels and the frictional variants are not
     compiled, and each kernel it runs is compiled once (no second specialisation for
-    a literal argument type)."""
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba-cache"), NUMBA_NUM_THREADS="1")
-    done = subprocess.run([sys.executable, "-c", _DRY_SMOOTH], capture_output=True, text=True,
-                          env=env, timeout=1500, cwd=tmp_path)
-    assert done.returncode == 0, done.stderr
-    out = json.loads(done.stdout.strip().splitlines()[-1])
+    a literal argument type).  A second process (another string-hash seed) on the same
+    cache compiles nothing: the factory-made variants load from disk like the rest
+    (``basalseis._numba.stable_uuid``)."""
+    out = _run_dry_smooth(tmp_path, 1)
+    again = _run_dry_smooth(tmp_path, 2)
+    assert out["compiled"], "the first run on an empty cache must compile"
+    assert again["compiled"] == []
     for name in ("fluid_forces", "fluid_step", "deposit", "particle_profile",
                  "fluctuation_profile", "contact_profile", "list_contacts", "elastic_energy",
                  "step_block frictional", "pair_forces frictional",
@@ -144,3 +155,36 @@ def test_dry_scene_compiles_neither_fluid_nor_coarse_graining_nor_friction(tmp_p
     assert out["reduce_kick"] == 1
     assert out["advance"] == {repr(key): int(key == (False, False, True))
                               for key in engine._ADVANCE}
+
+
+_CACHE_KEYS = """
+import hashlib
+import json
+
+from numba.core.serialize import dumps
+
+from basalseis.dem import engine
+
+keys = {}
+for table in ("_ADVANCE", "_STEP_BLOCK", "_PAIR_FORCES", "_EVALUATE_FORCES"):
+    for variant, kernel in getattr(engine, table).items():
+        cells = tuple(c.cell_contents for c in kernel.py_func.__closure__)
+        keys[f"{table}{variant}"] = hashlib.sha256(dumps(cells)).hexdigest()
+print(json.dumps(keys))
+"""
+
+
+def test_variants_have_the_same_cache_key_in_every_process():
+    """Numba keys a closure's disk cache by a pickle of its cells (dispatchers, with
+    their uuid and options), so the engine's variants load from the cache only if
+    that pickle is the same in every process, whatever the string-hash seed (a set
+    of fast-math flags, say, would pickle in another order)."""
+    keys = []
+    for seed in (1, 2):
+        env = dict(os.environ, PYTHONHASHSEED=str(seed))
+        done = subprocess.run([sys.executable, "-c", _CACHE_KEYS], capture_output=True,
+                              text=True, env=env, timeout=300)
+        assert done.returncode == 0, done.stderr
+        keys.append(json.loads(done.stdout.strip().splitlines()[-1]))
+    assert len(keys[0]) == 12
+    assert keys[0] == keys[1]

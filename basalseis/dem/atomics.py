@@ -35,9 +35,8 @@ import sys
 from llvmlite import ir
 from numba import types
 from numba.core import cgutils
-from numba.extending import intrinsic
 
-from .._numba import SERIAL, njit
+from .._numba import SERIAL, intrinsic, njit
 
 __all__ = ["AVAILABLE", "SPINS_BEFORE_YIELD", "WAIT_LIMIT_S", "atomic_add", "atomic_cas",
            "atomic_load", "cpu_relax", "os_yield", "os_time", "wait_until", "LINE", "claim"]
