@@ -211,9 +211,9 @@ def test_absorber_needs_a_top_plate_and_sane_numbers():
     with pytest.raises(ValueError, match="no top plate"):
         sim.set_top_plate_absorber(1e-3, 1.0, 0.1)
     sim.set_top_plate([0, 1], velocity_x=0.1, pressure=100.0, mass=1e-3)
-    with pytest.raises(ValueError, match="stiffness must be finite and >= 0"):
+    with pytest.raises(ValueError, match="stiffness must be a finite number >= 0"):
         sim.set_top_plate_absorber(1e-3, -1.0, 0.1)
-    with pytest.raises(TypeError, match="damping must be a number"):
+    with pytest.raises(TypeError, match="damping must be a real number"):
         sim.set_top_plate_absorber(1e-3, 1.0, "0.1")
     sim.set_top_plate_absorber(2e-4, 5.0, 0.1)
     assert sim.top_plate_absorber["mass"] == 2e-4 and sim.top_plate_absorber["stretch"] == 0.0
@@ -243,9 +243,9 @@ def test_damper_setter_keeps_the_motion_and_matches_set_top_plate():
         cell().set_top_plate_damper(c, tau)
     a = cell()
     a.set_top_plate([2], velocity_x=0.0, pressure=1e3, mass=mass)
-    with pytest.raises(ValueError, match="damping_time must be finite and >= 0"):
+    with pytest.raises(ValueError, match="damping_time must be a finite number >= 0"):
         a.set_top_plate_damper(c, -1.0)
-    with pytest.raises(TypeError, match="damping must be a number"):
+    with pytest.raises(TypeError, match="damping must be a real number"):
         a.set_top_plate_damper("2", tau)
     a.set_top_plate_damper(c, tau)
     b = cell()
@@ -261,3 +261,22 @@ def test_damper_setter_keeps_the_motion_and_matches_set_top_plate():
     assert a._rigid[12] == v and a._rigid[5] == c
     a.set_top_plate_damper(np.float32(0.0), 0)  # numpy numbers are numbers
     assert a._rigid[5] == 0.0 and a._rigid[12] == 0.0 and a._rigid[13] == 0.0
+
+
+@pytest.mark.parametrize("name, value, error, match", [
+    ("pressure", -1.0, ValueError, "pressure must be a finite number >= 0 Pa; got -1.0"),
+    ("mass", 0.0, ValueError, "mass must be a finite number > 0 kg; got 0.0"),
+    ("velocity_x", float("nan"), ValueError, "velocity_x must be a finite number m/s; got nan"),
+    ("damping", True, TypeError, "damping must be a real number"),
+])
+def test_set_top_plate_names_the_bad_parameter_its_unit_and_range(name, value, error, match):
+    from basalseis import Material
+    from basalseis.dem import System
+
+    sim = System(box=(0.05, 0.05, 0.05), periodic=(True, False, True),
+                 material=Material(D, 1050.0))
+    sim.add_particles(np.array([[0.01, 0.04, 0.01], [0.03, 0.04, 0.03]]), R, fixed=[True, True])
+    kwargs = dict(velocity_x=0.1, pressure=100.0, mass=1e-3)
+    kwargs[name] = value
+    with pytest.raises(error, match=match):
+        sim.set_top_plate([0, 1], **kwargs)

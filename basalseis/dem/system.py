@@ -1,14 +1,13 @@
 """The user-facing DEM system: particles, walls, gravity, and the run loop."""
 import contextlib
 import math
-import numbers
 import signal
 import threading
 
 import numba
 import numpy as np
 
-from .. import _numba
+from .. import _numba, checks
 from ..errors import SimulationError
 from . import atomics, engine
 from . import fluid_kernels
@@ -174,9 +173,7 @@ class System:
         self.dt_factor = float(dt_factor)
         if skin is None:
             skin = DEFAULT_SKIN * material.diameter
-        if not (isinstance(skin, (int, float)) and math.isfinite(skin) and skin > 0):
-            raise ValueError(f"skin must be a finite length > 0 m, got {skin!r}")
-        self.skin = float(skin)
+        self.skin = checks.number(skin, "skin", "m", above=0.0)
         #: Run the steps between list builds in one parallel region
         #: (:func:`basalseis.dem.engine.step_block`; same bits as False, which
         #: opens two regions per step).  False where ``sched_yield`` is missing.
@@ -563,13 +560,11 @@ class System:
             raise ValueError("indices must be a non-empty list of particle indices")
         if not np.all(self._fixed[idx]):
             raise ValueError("indices: top-plate particles must be fixed")
-        for name, value in (("velocity_x", velocity_x), ("pressure", pressure),
-                            ("mass", mass), ("damping", damping), ("damping_time", damping_time)):
-            if not (isinstance(value, (int, float)) and math.isfinite(value)):
-                raise ValueError(f"{name} must be a finite number, got {value!r}")
-        if pressure < 0 or mass <= 0 or damping < 0 or damping_time < 0:
-            raise ValueError("pressure must be >= 0 Pa, mass > 0 kg, damping >= 0 N s/m and "
-                             "damping_time >= 0 s")
+        velocity_x = checks.number(velocity_x, "velocity_x", "m/s")
+        pressure = checks.number(pressure, "pressure", "Pa", at_least=0.0)
+        mass = checks.number(mass, "mass", "kg", above=0.0)
+        damping = checks.number(damping, "damping", "N s/m", at_least=0.0)
+        damping_time = checks.number(damping_time, "damping_time", "s", at_least=0.0)
         self._rigid_idx = idx
         rigid = np.zeros(RIGID_SIZE)
         rigid[0] = velocity_x
@@ -602,11 +597,9 @@ class System:
         if self._rigid_idx.size == 0:
             raise ValueError("set_top_plate_absorber: the system has no top plate; call "
                              "set_top_plate first")
-        for name, value in (("mass", mass), ("stiffness", stiffness), ("damping", damping)):
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise TypeError(f"{name} must be a number, got {type(value).__name__}")
-            if not (math.isfinite(value) and value >= 0):
-                raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
+        mass = checks.number(mass, "mass", "kg", at_least=0.0)
+        stiffness = checks.number(stiffness, "stiffness", "N/m", at_least=0.0)
+        damping = checks.number(damping, "damping", "N s/m", at_least=0.0)
         r = self._rigid
         r[14], r[15], r[16] = float(mass), float(stiffness), float(damping)
         r[17], r[18] = 0.0, r[1]
@@ -631,11 +624,8 @@ class System:
         if self._rigid_idx.size == 0:
             raise ValueError("set_top_plate_damper: the system has no top plate; call "
                              "set_top_plate first")
-        for name, value in (("damping", damping), ("damping_time", damping_time)):
-            if isinstance(value, bool) or not isinstance(value, numbers.Real):
-                raise TypeError(f"{name} must be a number, got {type(value).__name__}")
-            if not (math.isfinite(value) and value >= 0):
-                raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
+        damping = checks.number(damping, "damping", "N s/m", at_least=0.0)
+        damping_time = checks.number(damping_time, "damping_time", "s", at_least=0.0)
         r = self._rigid
         r[5] = float(damping)
         r[12] = r[1] if damping_time > 0 else 0.0
