@@ -21,7 +21,8 @@ prints, as the Markdown tables of ``docs/validation/upscaling.md``:
 3. the whole plate's PSD predicted from its corner sub-plate of half the side
    (its own coherence, open; lid=True, periodic) over the measured one, in
    half-decade bands 10 Hz - 10 kHz, beside P_sc's prediction from the same
-   sub-plate;
+   sub-plate; and, on plates larger than 8 d, from its 8 d corner, in tenth-decade
+   bins (issue #24's validation);
 4. each plate's PSD predicted from a run of another seed or plate size over
    a bed of the same height at an inertial number within 1.5x (with the lid's plate-wide part, periodic; without it; P_sc);
 
@@ -165,6 +166,21 @@ def analyse(path, segment, blocks):
                               psc=ratio * band_sum(fw, p_sub, lo, hi) / band_sum(fw, p_plate, lo, hi))
                          for lo, hi in BANDS if ((f >= lo) & (f < hi)).any()]
     row["sub_size"] = size // 2
+    # 3b. whole plate from an 8 d corner sub-plate (4 x 4 tiles of 2 d), per tenth-decade bin
+    row["corner8"] = None
+    k8 = int(round(8 * d / math.sqrt(tile_area)))
+    if nx > k8 >= 2:
+        sub8 = ds.isel(tile_x=slice(0, k8), tile_z=slice(0, k8))
+        coh8 = upscale.tile_coherence(sub8, segment_duration=segment, blocks=blocks)
+        pred8 = upscale.footprint_psd(coh8, plate_area, lid=True, periodic=True)["power"].values
+        edges = 10 ** (1 + np.arange(31) / 10)  # 10 Hz - 10 kHz, 10 bins a decade
+        ratios = []
+        for lo, hi in zip(edges[:-1], edges[1:]):
+            n_bins = int(((f >= lo) & (f < hi)).sum())
+            if n_bins:
+                ratios.append((lo, hi, n_bins, band_sum(f, pred8, lo, hi) / band_sum(fw, p_plate, lo, hi)))
+        row["corner8"] = dict(side=k8 * math.sqrt(tile_area) / d, ratios=ratios,
+                              segments=int(coh8.attrs.get("segments", 0)))
     row["plate_psd"] = (fw, p_plate)
     row["plate_area"] = plate_area
     ds.close()
@@ -231,6 +247,21 @@ def tables(rows):
             cells = " | ".join(f"{values[b]:.2f}" if b in values else "-" for b in BANDS)
             out.append(f"| {r['run']} | {r['size']} | {r['sub_size']} | {r['seed']} | {r['I']:.3f} | {name} "
                        f"| {cells} |")
+    corner = [r for r in rows if r["corner8"]]
+    if corner:
+        out += ["", "### Whole plate predicted from an 8 d corner sub-plate, per tenth-decade bin (predicted / measured)",
+                "", "Bins of 10 Hz-10 kHz that hold at least one Welch frequency; \"within 20 %\" counts them.", "",
+                "| run | plate (d) | seed | I | bins | within 20 % | 10-100 Hz | 100 Hz-1 kHz | 1-10 kHz |",
+                "|" + "---|" * 9]
+        for r in corner:
+            ratios = r["corner8"]["ratios"]
+            within = sum(abs(q - 1.0) <= 0.2 for *_, q in ratios)
+
+            def span(lo, hi):
+                q = [v for a, b, _, v in ratios if a >= lo * 0.999 and b <= hi * 1.001]
+                return f"{min(q):.2f}-{max(q):.2f} ({len(q)})" if q else "-"
+            out.append(f"| {r['run']} | {r['size']} | {r['seed']} | {r['I']:.3f} | {len(ratios)} | {within} "
+                       f"| {span(10, 100)} | {span(100, 1000)} | {span(1000, 10000)} |")
     pairs = cross_plate(rows)
     if pairs:
         out += ["", "### A plate predicted from another run's coherence (another seed or plate size, same bed, "
