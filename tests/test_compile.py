@@ -116,8 +116,8 @@ kernels = {
 out = {name: len(k.signatures) for name, k in kernels.items()}
 out["advance"] = {repr(key): len(k.signatures) for key, k in engine._ADVANCE.items()}
 # the parallel region inside the step block: one dispatcher, one signature
+out["compiled"] = sorted(name for name, done in compiled.items() if done)
 out["region"] = len(compiled["basalseis.dem.engine._step_block_for.<locals>.region_"])
-out["compiled"] = sorted(compiled)
 print(json.dumps(out))
 """
 
