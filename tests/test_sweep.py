@@ -186,6 +186,22 @@ def test_unfinished_run_resumes_from_its_checkpoint(tmp_path, inprocess):
             np.testing.assert_array_equal(resumed[name].values, reference[name].values)
 
 
+def test_a_finished_runs_leftover_checkpoints_are_cleared(tmp_path, inprocess):
+    """Killed between the rename of its record and the deletion of its checkpoints, a run
+    is finished with checkpoints beside it: the next sweep skips it and deletes them."""
+    scene = _cell(2)
+    store = tmp_path / "store"
+    runs = sweeps.sweep([scene], store, client=inprocess, progress=False, **RECORD)
+    rid = runs["run"].values[0]
+    final, partial, checkpoint = sweeps._paths(store, rid)
+    checkpoint.write_bytes(b"left by a kill")
+    sweeps._runup_path(partial).write_bytes(b"left by a kill")
+    before = final.read_bytes()
+    again = sweeps.sweep([scene], store, client=inprocess, progress=False, **RECORD)
+    assert again["status"].values.tolist() == ["skipped"]
+    assert _leftovers(store) == [] and final.read_bytes() == before
+
+
 def test_a_killed_workers_run_is_retried(tmp_path):
     scene = _cell(1)
     record = {**RECORD, "duration": 0.05}  # 10 chunks of 5 ms, a checkpoint after each

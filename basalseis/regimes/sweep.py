@@ -35,6 +35,9 @@ system).  Because a LocalCluster starts worker processes, a script that calls
       <run id>.partial.nc.runup.npz        the run-up's checkpoint, until the record has one
       <run id>.lock                        empty; held while an attempt records the run
 
+A finished run's checkpoints are deleted just after its record is renamed;
+when a kill comes in between, the next sweep over the store deletes them.
+
 A run id reads ``shear_cell-v2-p2000-s0-3f9a0c1b7e``: the kind, wall velocity
 [m/s] and pressure [Pa] (a chute: ``a`` and its angle [degrees]) and seed,
 then the first 10 hex digits of the SHA-256 of the scene's parameters (its
@@ -286,6 +289,17 @@ def _state(store, rid):
     return "pending"
 
 
+def _clear_leftovers(store, rid):
+    """Delete a finished run's partial record and checkpoints, if any.
+
+    A run is finished once its partial record is renamed ``<id>.nc``; its
+    checkpoints are deleted just after, so a kill in between leaves them
+    behind.  They are no use to anyone then, and nothing in them is lost."""
+    _, partial, checkpoint = _paths(store, rid)
+    for path in (partial, checkpoint, _runup_path(partial)):
+        path.unlink(missing_ok=True)
+
+
 def _read_manifest(store, required=False):
     path = Path(store) / MANIFEST
     if not path.exists():
@@ -348,11 +362,12 @@ def _execute(scene, final, duration, sampling_rate, options):
     ``samples`` and the warnings raised, as ``(category, message)``.
     """
     final = Path(final)
+    rid = final.name[:-len(".nc")]
     if final.exists():
         return {"status": "skipped", "warnings": []}
-    rid = final.name[:-len(".nc")]
     with _run_lock(final.parent / f"{rid}.lock"):
         if final.exists():  # another attempt finished it while this one waited
+            _clear_leftovers(final.parent, rid)
             return {"status": "skipped", "warnings": []}
         return _record(scene, final, rid, duration, sampling_rate, options)
 
@@ -528,6 +543,7 @@ def sweep(scenes, store, client=None, *, duration=1.0, sampling_rate=100e3, retr
         entry = dict(entry)
         if _state(store, rid) == "finished":
             status[rid] = "skipped"
+            _clear_leftovers(store, rid)
             entry.update({k: old[k] for k in _RESULT_KEYS if k in old})
             if "mu_w" not in entry:
                 entry.update(_summary(store / entry["file"]))
