@@ -244,8 +244,8 @@ def njit(*args, **options):
     """``numba.njit`` whose dispatchers have a stable uuid (:func:`stable_uuid`).
 
     Used as ``@njit(**SERIAL)`` or ``@njit``, like ``numba.njit``."""
-    if args and callable(args[0]) and not options:
-        return stable_uuid(numba.njit(args[0]))
+    if args and callable(args[0]):  # @njit, or njit(func, **options)
+        return stable_uuid(numba.njit(*args, **options))
     decorate = numba.njit(*args, **options)
     return lambda func: stable_uuid(decorate(func))
 

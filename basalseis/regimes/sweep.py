@@ -425,8 +425,7 @@ def _record(scene, final, rid, duration, sampling_rate, options):
               "samples": int(ds.sizes["time"]),
               "warnings": [(w.category, str(w.message)) for w in caught]}
     os.replace(partial, final)
-    checkpoint.unlink(missing_ok=True)
-    runup.unlink(missing_ok=True)
+    _clear_leftovers(final.parent, rid)
     return result
 
 
