@@ -64,6 +64,13 @@ STATUS = {
 }
 OVERLAP_LIMIT = 0.05  # fraction of the smaller diameter
 
+#: Unsigned one, for index arithmetic on unsigned indices: Numba wraps a signed
+#: index (``i < 0`` counts from the end) with a compare and a select on every
+#: array access, an unsigned one it does not (the pair loop indexes a dozen
+#: arrays per pair: measured 8 % of it).  ``i + 1`` with an unsigned ``i`` would
+#: type as float64 (NumPy's rule for uint64 + int64).
+ONE = np.uint64(1)
+
 
 @njit(**SERIAL)
 def _flag(bad, c, code, particle):
@@ -172,186 +179,200 @@ def kick_drift(x, v, w, f, tq, invm, invi, fixed, gravity, dt, box, periodic, x_
 
 def _pair_chunk_for(frictional):
     """Chunk ``c`` of :func:`pair_forces` (list rows ``rows[c]:rows[c+1]``) as a
-    serial kernel compiled for one value of ``frictional``, which is a
-    constant of the compiled loop: a frictionless scene carries no tangential
-    branches (measured: 5 % faster pair loop)."""
+    serial kernel, with its row kernel, compiled for one value of ``frictional``, which
+    is a constant of the compiled loop: a frictionless scene carries no
+    tangential branches (measured: 5 % faster pair loop)."""
+
+    @njit(**KERNEL)
+    def _pair_row(i, c, x, v, w, acc, radius, invm, start, nbr, hist, touch, fb, tb, box,
+                  hbox, kn, c_e, kt, etat_ratio, mu, dt, bad, hit, sep):
+        """The pairs of list row ``i`` (``i`` unsigned, see :data:`ONE`) into
+        ``fb``, ``tb`` (the buffers of chunk ``c``); ``hit`` and ``sep`` are
+        scratch of at least the row's length."""
+        hdt = 0.5 * dt
+        # quantities of particle i, loaded once per row
+        xi0 = x[i, 0]
+        xi1 = x[i, 1]
+        xi2 = x[i, 2]
+        ri = radius[i]
+        mi = invm[i]
+        vi0 = v[i, 0]
+        vi1 = v[i, 1]
+        vi2 = v[i, 2]
+        # prediction of v_i at t + dt (dashpots), see the docstring
+        pi0 = hdt * acc[i, 0]
+        pi1 = hdt * acc[i, 1]
+        pi2 = hdt * acc[i, 2]
+        wi0 = ri * w[i, 0]
+        wi1 = ri * w[i, 1]
+        wi2 = ri * w[i, 2]
+        # damping coefficients against an equal grain and a fixed one (a
+        # monodisperse bed needs no square root per contact)
+        eta_equal = damping_coefficient(mi + mi, kn, c_e)
+        eta_fixed = damping_coefficient(mi, kn, c_e)
+        qi0 = 0.0
+        qi1 = 0.0
+        qi2 = 0.0
+        if frictional:
+            qi0 = hdt * acc[i, 3]
+            qi1 = hdt * acc[i, 4]
+            qi2 = hdt * acc[i, 5]
+        # forces and torques on i, summed over the row
+        fxi = 0.0
+        fyi = 0.0
+        fzi = 0.0
+        txi = 0.0
+        tyi = 0.0
+        tzi = 0.0
+        # pass 1: separations; the pairs in contact are gathered without a
+        # branch (a branch on contact is mispredicted for about half of
+        # the listed pairs: measured 6 ns per pair)
+        nhit = 0
+        for k in range(np.uint64(start[i]), np.uint64(start[i + ONE])):
+            j = np.uint64(nbr[k])
+            d0 = x[j, 0] - xi0
+            d1 = x[j, 1] - xi1
+            d2 = x[j, 2] - xi2
+            d0 = min_image(d0, box[0], hbox[0])
+            d1 = min_image(d1, box[1], hbox[1])
+            d2 = min_image(d2, box[2], hbox[2])
+            rj = radius[j]
+            rsum = ri + rj
+            dist2 = d0 * d0 + d1 * d1 + d2 * d2
+            hit[nhit, 0] = k
+            hit[nhit, 1] = j
+            sep[nhit, 0] = d0
+            sep[nhit, 1] = d1
+            sep[nhit, 2] = d2
+            sep[nhit, 3] = dist2
+            sep[nhit, 4] = rj
+            apart = dist2 >= rsum * rsum
+            nhit += 1 - np.int64(apart)
+            if apart & touch[k]:  # no short circuit: one branch, rarely taken
+                if dt > 0.0:
+                    # the contact ended during the last step
+                    touch[k] = False
+                    if frictional:
+                        hist[k, 0] = 0.0
+                        hist[k, 1] = 0.0
+                        hist[k, 2] = 0.0
+                    dist = np.sqrt(dist2)
+                    inv = 1.0 / dist
+                    nx = d0 * inv
+                    ny = d1 * inv
+                    nz = d2 * inv
+                    un = ((vi0 - v[j, 0]) * nx + (vi1 - v[j, 1]) * ny
+                          + (vi2 - v[j, 2]) * nz)
+                    eta_n = c_e * np.sqrt(kn / (mi + invm[j]))
+                    fn = end_correction(dist - rsum, un, kn, eta_n, dt)
+                    if fn != 0.0:
+                        fxi -= fn * nx
+                        fyi -= fn * ny
+                        fzi -= fn * nz
+                        fb[j, 0] += fn * nx
+                        fb[j, 1] += fn * ny
+                        fb[j, 2] += fn * nz
+        # pass 2: the contacts
+        for q in range(nhit):
+            k = hit[q, 0]
+            j = hit[q, 1]
+            d0 = sep[q, 0]
+            d1 = sep[q, 1]
+            d2 = sep[q, 2]
+            dist2 = sep[q, 3]
+            rj = sep[q, 4]
+            rsum = ri + rj
+            ur0 = vi0 - v[j, 0]
+            ur1 = vi1 - v[j, 1]
+            ur2 = vi2 - v[j, 2]
+            dist = np.sqrt(dist2)
+            delta = rsum - dist
+            mj = invm[j]
+            if delta > OVERLAP_LIMIT * 2.0 * min(ri, rj):
+                _flag(bad, c, 2, np.int64(i) if mi > 0.0 else np.int64(j))  # name a free one
+            inv = 1.0 / dist
+            nx = d0 * inv
+            ny = d1 * inv
+            nz = d2 * inv
+            if mj == mi:
+                eta_n = eta_equal
+            elif mj == 0.0:
+                eta_n = eta_fixed
+            else:
+                eta_n = damping_coefficient(mi + mj, kn, c_e)
+            # half-step relative velocities (u: they stretch the spring) and
+            # velocities predicted at t + dt with the last accelerations (v:
+            # they drive the dashpots, second-order restitution, no dt/2 lag)
+            vr0 = ur0 + pi0 - hdt * acc[j, 0]
+            vr1 = ur1 + pi1 - hdt * acc[j, 1]
+            vr2 = ur2 + pi2 - hdt * acc[j, 2]
+            us0 = 0.0
+            us1 = 0.0
+            us2 = 0.0
+            vs0 = 0.0
+            vs1 = 0.0
+            vs2 = 0.0
+            if frictional:
+                us0 = wi0 + rj * w[j, 0]
+                us1 = wi1 + rj * w[j, 1]
+                us2 = wi2 + rj * w[j, 2]
+                vs0 = us0 + qi0 + hdt * acc[j, 3]
+                vs1 = us1 + qi1 + hdt * acc[j, 4]
+                vs2 = us2 + qi2 + hdt * acc[j, 5]
+            fresh = not touch[k]
+            if fresh and dt > 0.0:
+                touch[k] = True
+            fx, fy, fz, cx, cy, cz, fn = contact(
+                nx, ny, nz, delta, vr0, vr1, vr2, vs0, vs1, vs2,
+                ur0, ur1, ur2, us0, us1, us2,
+                eta_n, kn, kt, etat_ratio, mu, dt, hist, k, frictional, fresh)
+            fxi += fx
+            fyi += fy
+            fzi += fz
+            fb[j, 0] -= fx
+            fb[j, 1] -= fy
+            fb[j, 2] -= fz
+            if frictional:
+                txi += ri * cx
+                tyi += ri * cy
+                tzi += ri * cz
+                tb[j, 0] += rj * cx
+                tb[j, 1] += rj * cy
+                tb[j, 2] += rj * cz
+        fb[i, 0] += fxi
+        fb[i, 1] += fyi
+        fb[i, 2] += fzi
+        if frictional:
+            tb[i, 0] += txi
+            tb[i, 1] += tyi
+            tb[i, 2] += tzi
 
     @njit(**KERNEL)
     def _pair_chunk(c, x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, fbuf, tbuf, box,
                     periodic, kn, c_e, kt, etat_ratio, mu, dt, bad):
         """The pairs of list rows ``rows[c]:rows[c+1]`` into ``fbuf[c]``, ``tbuf[c]``
         (chunk ``c`` of :func:`pair_forces`, whose arguments these are)."""
-        hdt = 0.5 * dt
         hbox = half_box(box, periodic)
         fb = fbuf[c]
         tb = tbuf[c]
-        # scratch of the row's pairs in contact: list index and separation
-        longest = 0
-        for i in range(rows[c], rows[c + 1]):
-            longest = max(longest, start[i + 1] - start[i])
-        hit = np.empty((longest + 1, 2), np.int64)
-        sep = np.empty((longest + 1, 5))
-        for i in range(rows[c], rows[c + 1]):
-            if start[i] == start[i + 1]:
-                continue
-            # quantities of particle i, loaded once per row
-            xi0 = x[i, 0]
-            xi1 = x[i, 1]
-            xi2 = x[i, 2]
-            ri = radius[i]
-            mi = invm[i]
-            vi0 = v[i, 0]
-            vi1 = v[i, 1]
-            vi2 = v[i, 2]
-            # prediction of v_i at t + dt (dashpots), see the docstring
-            pi0 = hdt * acc[i, 0]
-            pi1 = hdt * acc[i, 1]
-            pi2 = hdt * acc[i, 2]
-            wi0 = ri * w[i, 0]
-            wi1 = ri * w[i, 1]
-            wi2 = ri * w[i, 2]
-            # damping coefficients against an equal grain and a fixed one (a
-            # monodisperse bed needs no square root per contact)
-            eta_equal = damping_coefficient(mi + mi, kn, c_e)
-            eta_fixed = damping_coefficient(mi, kn, c_e)
-            qi0 = 0.0
-            qi1 = 0.0
-            qi2 = 0.0
-            if frictional:
-                qi0 = hdt * acc[i, 3]
-                qi1 = hdt * acc[i, 4]
-                qi2 = hdt * acc[i, 5]
-            # forces and torques on i, summed over the row
-            fxi = 0.0
-            fyi = 0.0
-            fzi = 0.0
-            txi = 0.0
-            tyi = 0.0
-            tzi = 0.0
-            # pass 1: separations; the pairs in contact are gathered without a
-            # branch (a branch on contact is mispredicted for about half of
-            # the listed pairs: measured 6 ns per pair)
-            nhit = 0
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                d0 = x[j, 0] - xi0
-                d1 = x[j, 1] - xi1
-                d2 = x[j, 2] - xi2
-                d0 = min_image(d0, box[0], hbox[0])
-                d1 = min_image(d1, box[1], hbox[1])
-                d2 = min_image(d2, box[2], hbox[2])
-                rj = radius[j]
-                rsum = ri + rj
-                dist2 = d0 * d0 + d1 * d1 + d2 * d2
-                hit[nhit, 0] = k
-                hit[nhit, 1] = j
-                sep[nhit, 0] = d0
-                sep[nhit, 1] = d1
-                sep[nhit, 2] = d2
-                sep[nhit, 3] = dist2
-                sep[nhit, 4] = rj
-                apart = dist2 >= rsum * rsum
-                nhit += 1 - np.int64(apart)
-                if apart & touch[k]:  # no short circuit: one branch, rarely taken
-                    if dt > 0.0:
-                        # the contact ended during the last step
-                        touch[k] = False
-                        if frictional:
-                            hist[k, 0] = 0.0
-                            hist[k, 1] = 0.0
-                            hist[k, 2] = 0.0
-                        dist = np.sqrt(dist2)
-                        inv = 1.0 / dist
-                        nx = d0 * inv
-                        ny = d1 * inv
-                        nz = d2 * inv
-                        un = ((vi0 - v[j, 0]) * nx + (vi1 - v[j, 1]) * ny
-                              + (vi2 - v[j, 2]) * nz)
-                        eta_n = c_e * np.sqrt(kn / (mi + invm[j]))
-                        fn = end_correction(dist - rsum, un, kn, eta_n, dt)
-                        if fn != 0.0:
-                            fxi -= fn * nx
-                            fyi -= fn * ny
-                            fzi -= fn * nz
-                            fb[j, 0] += fn * nx
-                            fb[j, 1] += fn * ny
-                            fb[j, 2] += fn * nz
-            # pass 2: the contacts
-            for q in range(nhit):
-                k = hit[q, 0]
-                j = hit[q, 1]
-                d0 = sep[q, 0]
-                d1 = sep[q, 1]
-                d2 = sep[q, 2]
-                dist2 = sep[q, 3]
-                rj = sep[q, 4]
-                rsum = ri + rj
-                ur0 = vi0 - v[j, 0]
-                ur1 = vi1 - v[j, 1]
-                ur2 = vi2 - v[j, 2]
-                dist = np.sqrt(dist2)
-                delta = rsum - dist
-                mj = invm[j]
-                if delta > OVERLAP_LIMIT * 2.0 * min(ri, rj):
-                    _flag(bad, c, 2, i if mi > 0.0 else j)  # name a free one
-                inv = 1.0 / dist
-                nx = d0 * inv
-                ny = d1 * inv
-                nz = d2 * inv
-                if mj == mi:
-                    eta_n = eta_equal
-                elif mj == 0.0:
-                    eta_n = eta_fixed
-                else:
-                    eta_n = damping_coefficient(mi + mj, kn, c_e)
-                # half-step relative velocities (u: they stretch the spring) and
-                # velocities predicted at t + dt with the last accelerations (v:
-                # they drive the dashpots, second-order restitution, no dt/2 lag)
-                vr0 = ur0 + pi0 - hdt * acc[j, 0]
-                vr1 = ur1 + pi1 - hdt * acc[j, 1]
-                vr2 = ur2 + pi2 - hdt * acc[j, 2]
-                us0 = 0.0
-                us1 = 0.0
-                us2 = 0.0
-                vs0 = 0.0
-                vs1 = 0.0
-                vs2 = 0.0
-                if frictional:
-                    us0 = wi0 + rj * w[j, 0]
-                    us1 = wi1 + rj * w[j, 1]
-                    us2 = wi2 + rj * w[j, 2]
-                    vs0 = us0 + qi0 + hdt * acc[j, 3]
-                    vs1 = us1 + qi1 + hdt * acc[j, 4]
-                    vs2 = us2 + qi2 + hdt * acc[j, 5]
-                fresh = not touch[k]
-                if fresh and dt > 0.0:
-                    touch[k] = True
-                fx, fy, fz, cx, cy, cz, fn = contact(
-                    nx, ny, nz, delta, vr0, vr1, vr2, vs0, vs1, vs2,
-                    ur0, ur1, ur2, us0, us1, us2,
-                    eta_n, kn, kt, etat_ratio, mu, dt, hist, k, frictional, fresh)
-                fxi += fx
-                fyi += fy
-                fzi += fz
-                fb[j, 0] -= fx
-                fb[j, 1] -= fy
-                fb[j, 2] -= fz
-                if frictional:
-                    txi += ri * cx
-                    tyi += ri * cy
-                    tzi += ri * cz
-                    tb[j, 0] += rj * cx
-                    tb[j, 1] += rj * cy
-                    tb[j, 2] += rj * cz
-            fb[i, 0] += fxi
-            fb[i, 1] += fyi
-            fb[i, 2] += fzi
-            if frictional:
-                tb[i, 0] += txi
-                tb[i, 1] += tyi
-                tb[i, 2] += tzi
+        hit, sep = _row_scratch(start, rows[c], rows[c + 1])
+        for i in range(np.uint64(rows[c]), np.uint64(rows[c + 1])):
+            if start[i] != start[i + ONE]:
+                _pair_row(i, c, x, v, w, acc, radius, invm, start, nbr, hist, touch, fb, tb,
+                          box, hbox, kn, c_e, kt, etat_ratio, mu, dt, bad, hit, sep)
 
     return _pair_chunk
+
+
+@njit(**KERNEL)
+def _row_scratch(start, first, end):
+    """Scratch of :func:`_pair_chunk_for`'s row kernel for list rows
+    ``first:end``: list index and neighbour of each pair in contact, and its
+    separation (3), squared distance and neighbour radius."""
+    longest = 0
+    for i in range(first, end):
+        longest = max(longest, start[i + 1] - start[i])
+    return np.empty((longest + 1, 2), np.uint64), np.empty((longest + 1, 5))
 
 
 _PAIR_CHUNK = {True: _pair_chunk_for(True), False: _pair_chunk_for(False)}
@@ -433,6 +454,149 @@ def accelerations(f, tq, invm, invi, radius, gravity, acc):
 
 
 @njit(**KERNEL)
+def _pass_one(i, c, nsum, x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt, walls, law,
+              hdt, frictional, kick, bad, drift, box, periodic, hbox, x_build, half_skin2, fext):
+    """Particle ``i`` (unsigned, see :data:`ONE`) of :func:`reduce_kick`, whose
+    arguments these are, with ``walls`` and ``law`` packed as in
+    :func:`_reduce_chunk` (the arrays of the state are not packed: Numba 0.68
+    inlined a tuple of them into :func:`reduce_kick`'s parallel loop without
+    its stores to ``v``, a wrong kick, seen in a scratch run): its force and torque summed
+    over the buffers ``fbuf[:nsum]``, ``tbuf[:nsum]`` (zeroing them), its
+    wall contacts (into ``wall_fbuf[c]``), and its kicks and drift.  Returns
+    its squared displacement since the list build [m^2] when it drifted, else 0.
+    """
+    wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf = walls
+    kn, c_e, kt, etat_ratio, mu = law
+    wet = fext.shape[0] > 0
+    nwall = wall_axis.shape[0]
+    half = 0.5 * dt
+    d2 = 0.0
+    fx = 0.0
+    fy = 0.0
+    fz = 0.0
+    tx = 0.0
+    ty = 0.0
+    tz = 0.0
+    for t in range(nsum):
+        fx += fbuf[t, i, 0]
+        fy += fbuf[t, i, 1]
+        fz += fbuf[t, i, 2]
+        fbuf[t, i, 0] = 0.0
+        fbuf[t, i, 1] = 0.0
+        fbuf[t, i, 2] = 0.0
+    if frictional:
+        for t in range(nsum):
+            tx += tbuf[t, i, 0]
+            ty += tbuf[t, i, 1]
+            tz += tbuf[t, i, 2]
+            tbuf[t, i, 0] = 0.0
+            tbuf[t, i, 1] = 0.0
+            tbuf[t, i, 2] = 0.0
+    if not fixed[i]:
+        ri = radius[i]
+        for q in range(nwall):
+            a = wall_axis[q]
+            gap = wall_sign[q] * (x[i, a] - wall_pos[q])
+            delta = ri - gap
+            k = np.int64(i) * nwall + q
+            if delta <= 0.0:
+                if frictional:
+                    wall_hist[k, 0] = 0.0
+                    wall_hist[k, 1] = 0.0
+                    wall_hist[k, 2] = 0.0
+                if hdt > 0.0:
+                    # approach velocity towards the wall over the last step
+                    un = -wall_sign[q] * v[i, a]
+                    fn = end_correction(-delta, un, kn, c_e * np.sqrt(kn / invm[i]),
+                                        hdt)
+                    if fn != 0.0:
+                        fa = wall_sign[q] * fn
+                        if a == 0:
+                            fx += fa
+                        elif a == 1:
+                            fy += fa
+                        else:
+                            fz += fa
+                        wall_fbuf[c, q, a] -= fa
+                continue
+            if delta > OVERLAP_LIMIT * 2.0 * ri:
+                _flag(bad, c, 2, i)
+            nx = 0.0
+            ny = 0.0
+            nz = 0.0
+            if a == 0:
+                nx = -wall_sign[q]
+            elif a == 1:
+                ny = -wall_sign[q]
+            else:
+                nz = -wall_sign[q]
+            # dashpots see velocities predicted at t + dt (see pair_forces)
+            p = 0.5 * hdt
+            wfx, wfy, wfz, cx, cy, cz, fn = contact(
+                nx, ny, nz, delta,
+                v[i, 0] + p * acc[i, 0],
+                v[i, 1] + p * acc[i, 1],
+                v[i, 2] + p * acc[i, 2],
+                ri * w[i, 0] + p * acc[i, 3],
+                ri * w[i, 1] + p * acc[i, 4],
+                ri * w[i, 2] + p * acc[i, 5],
+                v[i, 0], v[i, 1], v[i, 2], ri * w[i, 0], ri * w[i, 1], ri * w[i, 2],
+                damping_coefficient(invm[i], kn, c_e), kn, kt, etat_ratio, mu, hdt,
+                wall_hist, k,
+                frictional, True)
+            fx += wfx
+            fy += wfy
+            fz += wfz
+            tx += ri * cx
+            ty += ri * cy
+            tz += ri * cz
+            wall_fbuf[c, q, 0] -= wfx
+            wall_fbuf[c, q, 1] -= wfy
+            wall_fbuf[c, q, 2] -= wfz
+    if fixed[i] or not drift:
+        f[i, 0] = fx
+        f[i, 1] = fy
+        f[i, 2] = fz
+        tq[i, 0] = tx
+        tq[i, 1] = ty
+        tq[i, 2] = tz
+    if not fixed[i]:
+        _acceleration_one(i, fx, fy, fz, tx, ty, tz, invm, invi, radius, gravity, acc)
+    if kick and not fixed[i]:
+        if wet:
+            fx += fext[i, 0]
+            fy += fext[i, 1]
+            fz += fext[i, 2]
+        mi = invm[i]
+        a0 = half * (fx * mi + gravity[0])
+        a1 = half * (fy * mi + gravity[1])
+        a2 = half * (fz * mi + gravity[2])
+        hi = half * invi[i]
+        b0 = hi * tx
+        b1 = hi * ty
+        b2 = hi * tz
+        v0 = v[i, 0] + a0
+        v1 = v[i, 1] + a1
+        v2 = v[i, 2] + a2
+        w0 = w[i, 0] + b0
+        w1 = w[i, 1] + b1
+        w2 = w[i, 2] + b2
+        if drift:
+            # the next step's half kick (same force) and drift, in registers
+            d2 = _drift_one(i, c, x, v, w, v0 + a0, v1 + a1, v2 + a2, w0 + b0,
+                            w1 + b1, w2 + b2, dt, box, periodic, hbox, x_build,
+                            half_skin2, bad)
+        else:
+            v[i, 0] = v0
+            v[i, 1] = v1
+            v[i, 2] = v2
+            w[i, 0] = w0
+            w[i, 1] = w1
+            w[i, 2] = w2
+    return d2
+
+
+@njit(**KERNEL)
 def _reduce_chunk(c, x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt,
                   bounds, walls, law, hdt, frictional, kick, bad,
                   drift, box, periodic, x_build, half_skin2, maxdisp, fext):
@@ -441,142 +605,20 @@ def _reduce_chunk(c, x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed,
     wall_hist, wall_fbuf)`` and ``law = (kn, c_e, kt, etat_ratio, mu)`` packed
     (Numba inlines a call of at most 30 arguments)."""
     wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf = walls
-    kn, c_e, kt, etat_ratio, mu = law
     nchunk = fbuf.shape[0]
-    wet = fext.shape[0] > 0
     nwall = wall_axis.shape[0]
     hbox = half_box(box, periodic)
-    half = 0.5 * dt
     for q in range(nwall):
         wall_fbuf[c, q, 0] = 0.0
         wall_fbuf[c, q, 1] = 0.0
         wall_fbuf[c, q, 2] = 0.0
     worst = 0.0
-    for i in range(bounds[c], bounds[c + 1]):
-        fx = 0.0
-        fy = 0.0
-        fz = 0.0
-        tx = 0.0
-        ty = 0.0
-        tz = 0.0
-        for t in range(nchunk):
-            fx += fbuf[t, i, 0]
-            fy += fbuf[t, i, 1]
-            fz += fbuf[t, i, 2]
-            fbuf[t, i, 0] = 0.0
-            fbuf[t, i, 1] = 0.0
-            fbuf[t, i, 2] = 0.0
-        if frictional:
-            for t in range(nchunk):
-                tx += tbuf[t, i, 0]
-                ty += tbuf[t, i, 1]
-                tz += tbuf[t, i, 2]
-                tbuf[t, i, 0] = 0.0
-                tbuf[t, i, 1] = 0.0
-                tbuf[t, i, 2] = 0.0
-        if not fixed[i]:
-            ri = radius[i]
-            for q in range(nwall):
-                a = wall_axis[q]
-                gap = wall_sign[q] * (x[i, a] - wall_pos[q])
-                delta = ri - gap
-                k = i * nwall + q
-                if delta <= 0.0:
-                    if frictional:
-                        wall_hist[k, 0] = 0.0
-                        wall_hist[k, 1] = 0.0
-                        wall_hist[k, 2] = 0.0
-                    if hdt > 0.0:
-                        # approach velocity towards the wall over the last step
-                        un = -wall_sign[q] * v[i, a]
-                        fn = end_correction(-delta, un, kn, c_e * np.sqrt(kn / invm[i]),
-                                            hdt)
-                        if fn != 0.0:
-                            fa = wall_sign[q] * fn
-                            if a == 0:
-                                fx += fa
-                            elif a == 1:
-                                fy += fa
-                            else:
-                                fz += fa
-                            wall_fbuf[c, q, a] -= fa
-                    continue
-                if delta > OVERLAP_LIMIT * 2.0 * ri:
-                    _flag(bad, c, 2, i)
-                nx = 0.0
-                ny = 0.0
-                nz = 0.0
-                if a == 0:
-                    nx = -wall_sign[q]
-                elif a == 1:
-                    ny = -wall_sign[q]
-                else:
-                    nz = -wall_sign[q]
-                # dashpots see velocities predicted at t + dt (see pair_forces)
-                p = 0.5 * hdt
-                wfx, wfy, wfz, cx, cy, cz, fn = contact(
-                    nx, ny, nz, delta,
-                    v[i, 0] + p * acc[i, 0],
-                    v[i, 1] + p * acc[i, 1],
-                    v[i, 2] + p * acc[i, 2],
-                    ri * w[i, 0] + p * acc[i, 3],
-                    ri * w[i, 1] + p * acc[i, 4],
-                    ri * w[i, 2] + p * acc[i, 5],
-                    v[i, 0], v[i, 1], v[i, 2], ri * w[i, 0], ri * w[i, 1], ri * w[i, 2],
-                    damping_coefficient(invm[i], kn, c_e), kn, kt, etat_ratio, mu, hdt,
-                    wall_hist, k,
-                    frictional, True)
-                fx += wfx
-                fy += wfy
-                fz += wfz
-                tx += ri * cx
-                ty += ri * cy
-                tz += ri * cz
-                wall_fbuf[c, q, 0] -= wfx
-                wall_fbuf[c, q, 1] -= wfy
-                wall_fbuf[c, q, 2] -= wfz
-        if fixed[i] or not drift:
-            f[i, 0] = fx
-            f[i, 1] = fy
-            f[i, 2] = fz
-            tq[i, 0] = tx
-            tq[i, 1] = ty
-            tq[i, 2] = tz
-        if not fixed[i]:
-            _acceleration_one(i, fx, fy, fz, tx, ty, tz, invm, invi, radius, gravity, acc)
-        if kick and not fixed[i]:
-            if wet:
-                fx += fext[i, 0]
-                fy += fext[i, 1]
-                fz += fext[i, 2]
-            mi = invm[i]
-            a0 = half * (fx * mi + gravity[0])
-            a1 = half * (fy * mi + gravity[1])
-            a2 = half * (fz * mi + gravity[2])
-            hi = half * invi[i]
-            b0 = hi * tx
-            b1 = hi * ty
-            b2 = hi * tz
-            v0 = v[i, 0] + a0
-            v1 = v[i, 1] + a1
-            v2 = v[i, 2] + a2
-            w0 = w[i, 0] + b0
-            w1 = w[i, 1] + b1
-            w2 = w[i, 2] + b2
-            if drift:
-                # the next step's half kick (same force) and drift, in registers
-                d2 = _drift_one(i, c, x, v, w, v0 + a0, v1 + a1, v2 + a2, w0 + b0,
-                                w1 + b1, w2 + b2, dt, box, periodic, hbox, x_build,
-                                half_skin2, bad)
-                if d2 > worst:
-                    worst = d2
-            else:
-                v[i, 0] = v0
-                v[i, 1] = v1
-                v[i, 2] = v2
-                w[i, 0] = w0
-                w[i, 1] = w1
-                w[i, 2] = w2
+    for i in range(np.uint64(bounds[c]), np.uint64(bounds[c + 1])):  # unsigned: see ONE
+        d2 = _pass_one(i, c, nchunk, x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt,
+                       walls, law, hdt, frictional, kick, bad, drift, box, periodic, hbox,
+                       x_build, half_skin2, fext)
+        if d2 > worst:
+            worst = d2
     if drift:
         maxdisp[c] = worst
 
