@@ -368,3 +368,46 @@ def test_one_call_equals_single_steps():
         a, b = getattr(once, name), getattr(steps, name)
         assert np.abs(a - b).max() <= 1e-10 * np.abs(a).max(), name
     assert np.abs(once.forces).max() > 0.1  # contacts were live at the end
+
+
+@pytest.mark.parametrize("gap, ok", [(-0.011, False), (-0.009, True)])
+def test_overlapping_positions_are_refused_with_the_pair(gap, ok):
+    """Two grains overlapping by more than OVERLAP_TOLERANCE (1 % of a diameter) are
+    refused, naming the pair and the overlap; 0.9 % passes. Across a periodic boundary, so
+    the minimum image is used (0.5 d from each face)."""
+    box = (10 * D, 10 * D, 10 * D)
+    x = np.array([[0.5 * D, 5 * D, 5 * D], [box[0] - (0.5 + gap) * D, 5 * D, 5 * D],
+                  [5 * D, 5 * D, 5 * D]])
+    sim = System(box=box, periodic=(True, False, True), material=Material(D, 1050.0))
+    if ok:
+        sim.add_particles(x, R)
+        return
+    with pytest.raises(ValueError, match=r"particles 0 and 1 overlap by 1\.1 % of a diameter"):
+        sim.add_particles(x, R)
+
+
+def test_forces_and_torques_live_in_the_first_chunks_buffers():
+    """f and tq are views of the pair loop's first per-chunk buffers (48 B per particle
+    less, engine.pair_forces), on one chunk and on two, and stay so through runs and a
+    change of positions. The forces they hold after a run are pair forces only (no value
+    of an earlier step left in a buffer): in a periodic gas they sum to zero to
+    round-off, and a step's worth of stale forces would not."""
+    import numba
+    before = numba.get_num_threads()
+    try:
+        for threads in sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)}):
+            numba.set_num_threads(threads)
+            sim = dense_gas(restitution=0.6, friction=0.5, spacing=1.006, jitter=0.005,
+                            n_side=11)  # 1 331 grains: two chunks on two threads
+            sim.run(steps=100)
+            assert sim._fbuf.shape[0] == threads
+            assert np.shares_memory(sim._f, sim._fbuf[0])
+            assert np.shares_memory(sim._tq, sim._tbuf[0])
+            after_run = sim.forces
+            assert np.count_nonzero(np.abs(after_run).sum(axis=1)) > 500
+            assert np.abs(after_run.sum(axis=0)).max() < 1e-12 * np.abs(after_run).sum()
+            sim.positions = sim.positions
+            sim.run(steps=10)
+            assert np.shares_memory(sim._f, sim._fbuf[0])
+    finally:
+        numba.set_num_threads(before)

@@ -100,7 +100,9 @@ def _kick_drift_one(i, c, x, v, w, f, tq, invm, invi, gravity, dt, box, periodic
 
     ``fext`` (N, 3) holds the fluid force [N] (empty in a dry scene);
     ``hbox`` comes from :func:`half_box`.  A non-finite value of x, v or
-    omega is flagged (their sum is then not finite)."""
+    omega is flagged (their sum is then not finite).  Its rows of ``f`` and
+    ``tq`` are zero afterwards (they are the pair loop's first buffers, see
+    :func:`pair_forces`)."""
     half = 0.5 * dt
     mi = invm[i]
     hi = half * invi[i]
@@ -117,6 +119,14 @@ def _kick_drift_one(i, c, x, v, w, f, tq, invm, invi, gravity, dt, box, periodic
     w0 = w[i, 0] + hi * tq[i, 0]
     w1 = w[i, 1] + hi * tq[i, 1]
     w2 = w[i, 2] + hi * tq[i, 2]
+    # f and tq are the first chunk's force buffers (see pair_forces): clear them
+    # for the pair loop that follows
+    f[i, 0] = 0.0
+    f[i, 1] = 0.0
+    f[i, 2] = 0.0
+    tq[i, 0] = 0.0
+    tq[i, 1] = 0.0
+    tq[i, 2] = 0.0
     return _drift_one(i, c, x, v, w, v0, v1, v2, w0, w1, w2, dt, box, periodic, hbox,
                       x_build, half_skin2, bad)
 
@@ -355,6 +365,18 @@ def _pair_chunk_for(frictional):
         hbox = half_box(box, periodic)
         fb = fbuf[c]
         tb = tbuf[c]
+        if c == 0:
+            # fbuf[0] and tbuf[0] hold the forces and torques the last particle pass
+            # stored for fixed particles (see pair_forces): clear them first (only
+            # this chunk writes these buffers)
+            for i in range(np.uint64(0), np.uint64(invm.shape[0])):
+                if invm[i] == 0.0:
+                    fb[i, 0] = 0.0
+                    fb[i, 1] = 0.0
+                    fb[i, 2] = 0.0
+                    tb[i, 0] = 0.0
+                    tb[i, 1] = 0.0
+                    tb[i, 2] = 0.0
         hit, sep = _row_scratch(start, rows[c], rows[c + 1])
         for i in range(np.uint64(rows[c]), np.uint64(rows[c + 1])):
             if start[i] != start[i + ONE]:
@@ -408,7 +430,14 @@ def pair_forces(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, fbuf,
     velocities predicted from it at t + dt.
     ``rows[c]:rows[c+1]`` are the list rows of chunk ``c``; ``fbuf[c]`` and
     ``tbuf[c]`` (N, 3) receive its forces [N] and torques [N m] and must be
-    zero on entry.  ``dt`` is the history increment time [s] (0 for a
+    zero on entry, but for the rows of fixed particles (``invm`` 0) in
+    ``fbuf[0]`` and ``tbuf[0]``, which are cleared first.  That is because
+    ``System`` keeps ``f`` and ``tq`` in ``fbuf[0]`` and ``tbuf[0]`` (views, not
+    copies: 48 B per particle less): :func:`reduce_kick` zeroes the buffers
+    of each particle it sums and then stores the forces of fixed particles
+    (always) and of free ones (when the step is not fused) in ``f`` and ``tq``,
+    and :func:`kick_drift`, which reads a free particle's stored force, clears
+    it.  ``dt`` is the history increment time [s] (0 for a
     force evaluation that must not advance the tangential springs nor the
     contact flags ``touch``, see :mod:`basalseis.dem.contact`).
 
@@ -1102,6 +1131,11 @@ def _evaluate_forces_for(frictional):
         nchunk = bounds.shape[0] - 1
         bad = np.zeros((nchunk, 2), np.int64)
         acc = np.zeros((x.shape[0], 6))  # dt = 0: the prediction is not used
+        # fbuf[0] and tbuf[0] may be f and tq, holding the last forces (see pair_forces)
+        for i in range(x.shape[0]):
+            for a in range(3):
+                fbuf[0, i, a] = 0.0
+                tbuf[0, i, a] = 0.0
         pair_forces_(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, fbuf,
                      tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, 0.0, bad)
         # kick and drift as run-time bools: the compiled reduce_kick of the steps

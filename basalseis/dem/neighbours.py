@@ -19,7 +19,7 @@ import numpy as np
 
 from .._numba import KERNEL, PARALLEL, SERIAL, njit, prange
 
-__all__ = ["min_image", "half_box", "cell_index", "overlapping", "build", "cells_for"]
+__all__ = ["min_image", "half_box", "cell_index", "overlapping", "worst_overlap", "build", "cells_for"]
 
 
 @njit(**KERNEL)
@@ -230,6 +230,34 @@ def overlapping(x, radius, start, nbr, box, periodic, touch):
             d2 = min_image(x[j, 2] - x[i, 2], box[2], hbox[2])
             rsum = radius[i] + radius[j]
             touch[k] = d0 * d0 + d1 * d1 + d2 * d2 < rsum * rsum
+
+
+@njit(**SERIAL)
+def worst_overlap(x, radius, start, nbr, box, periodic):
+    """The listed pair that overlaps most, relative to the smaller diameter.
+
+    Returns ``(overlap / (2 min(r_i, r_j)), i, j)``, or ``(-inf, -1, -1)`` for
+    an empty list.  A loop, not array expressions: a check of the positions
+    a user gives must not need more memory than the run (with NumPy
+    temporaries it took about 130 B per particle, more than the run's peak).
+    """
+    hbox = half_box(box, periodic)
+    worst = -np.inf
+    wi = -1
+    wj = -1
+    for i in range(start.shape[0] - 1):
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            d0 = min_image(x[j, 0] - x[i, 0], box[0], hbox[0])
+            d1 = min_image(x[j, 1] - x[i, 1], box[1], hbox[1])
+            d2 = min_image(x[j, 2] - x[i, 2], box[2], hbox[2])
+            delta = radius[i] + radius[j] - np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+            rel = delta / (2.0 * min(radius[i], radius[j]))
+            if rel > worst:
+                worst = rel
+                wi = i
+                wj = j
+    return worst, wi, wj
 
 
 @njit(**SERIAL)

@@ -12,7 +12,7 @@ from ..errors import SimulationError
 from . import atomics, engine
 from . import fluid_kernels
 from .material import Material
-from .neighbours import build, cells_for, overlapping
+from .neighbours import build, cells_for, overlapping, worst_overlap
 from .plates import RIGID_SIZE
 
 __all__ = ["BLOCK_PARTICLE_STEPS", "OVERLAP_TOLERANCE", "DEFAULT_SKIN", "PARALLEL_MIN_PARTICLES",
@@ -361,20 +361,10 @@ class System:
                               cells_for(self.box, self._cutoff()), 0.0,
                               np.zeros(1, np.int64), np.zeros(0, np.int32), np.zeros((0, 3)),
                               np.zeros(0, np.bool_), False)[:3]
-        if len(nbr) == 0:
-            return
-        i = np.repeat(np.arange(self.n_particles), np.diff(start))
-        j = nbr.astype(np.int64)
-        d = self._x[j] - self._x[i]
-        for a in range(3):
-            if self.periodic[a]:
-                d[:, a] -= self.box[a] * np.rint(d[:, a] / self.box[a])
-        delta = self._radius[i] + self._radius[j] - np.linalg.norm(d, axis=1)
-        rel = delta / (2.0 * np.minimum(self._radius[i], self._radius[j]))
-        k = int(np.argmax(rel))
-        if rel[k] > OVERLAP_TOLERANCE:
+        rel, i, j = worst_overlap(self._x, self._radius, start, nbr, self.box, self.periodic)
+        if rel > OVERLAP_TOLERANCE:
             raise ValueError(
-                f"positions: particles {i[k]} and {j[k]} overlap by {100 * rel[k]:.3g} % of a "
+                f"positions: particles {i} and {j} overlap by {100 * rel:.3g} % of a "
                 f"diameter (at most {100 * OVERLAP_TOLERANCE:g} % accepted)")
 
     # --- state ----------------------------------------------------------------
@@ -847,12 +837,27 @@ class System:
         self._ncell = cells_for(self.box, self._cutoff())
         self._bounds = bounds
         self._rows = engine._row_chunks(self._start, nchunk)
-        self._fbuf = np.zeros((nchunk, n, 3))
-        self._tbuf = np.zeros((nchunk, n, 3))
+        self._force_buffers(nchunk, keep=True)
         self._wall_fbuf = np.zeros((nchunk, len(self._wall_axis), 3))
         self._on_plate = np.zeros(n, np.bool_)
         self._on_plate[self._plate_idx] = True
         self._dirty = False
+
+    def _force_buffers(self, nchunk, keep):
+        """The pair loop's per-chunk force and torque buffers, (nchunk, N, 3) each.
+
+        ``f`` and ``tq`` are views of the first chunk's (``engine.pair_forces``
+        says how the kernels keep that consistent), which saves 48 B per
+        particle; ``keep`` copies the current forces and torques into them.
+        """
+        n = self.n_particles
+        fbuf = np.zeros((nchunk, n, 3))
+        tbuf = np.zeros((nchunk, n, 3))
+        if keep:
+            fbuf[0] = self._f
+            tbuf[0] = self._tq
+        self._fbuf, self._tbuf = fbuf, tbuf
+        self._f, self._tq = fbuf[0], tbuf[0]
 
     def _overlapping_pairs(self):
         """Which listed pairs overlap at the current positions (bool, one per pair).
@@ -996,8 +1001,7 @@ class System:
         self._bounds = bounds
         self._rows = engine._row_chunks(self._start, nchunk)
         n = self.n_particles
-        self._fbuf = np.zeros((nchunk, n, 3))
-        self._tbuf = np.zeros((nchunk, n, 3))
+        self._force_buffers(nchunk, keep=False)
         nw = len(self._wall_axis)
         self._wall_fbuf = np.zeros((nchunk, nw, 3))
         status = np.zeros(4, np.int64)
