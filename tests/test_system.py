@@ -389,9 +389,10 @@ def test_overlapping_positions_are_refused_with_the_pair(gap, ok):
 def test_forces_and_torques_live_in_the_first_chunks_buffers():
     """f and tq are views of the pair loop's first per-chunk buffers (48 B per particle
     less, engine.pair_forces), on one chunk and on two, and stay so through runs and a
-    change of positions. The forces they hold after a run are pair forces only (no value
-    of an earlier step left in a buffer): in a periodic gas they sum to zero to
-    round-off, and a step's worth of stale forces would not."""
+    change of positions, and the forces after a run obey Newton's third law to round-off.
+    (A force left in a buffer from an earlier step is caught by
+    test_one_call_equals_single_steps and test_settling_packing_fraction_and_plate_force:
+    without kick_drift's clearing both fail.)"""
     import numba
     before = numba.get_num_threads()
     try:
