@@ -83,6 +83,11 @@ configuration whose best run saw more than ``--max-stall`` (10 %) is retried
 (``--retries``) and flagged with ``*`` in the table if it stays contended.
 The engine's own thread wake-ups show as ~7 % stall on the 1k bed with 2
 threads on an idle machine; another process holding a core shows as 25-50 %.
+Each run also records the host's steal time (``/proc/stat``: the share of the
+machine's CPU time the hypervisor gave to other guests), printed beside each
+figure.  Neither shows a physical core or memory bandwidth shared with another
+guest, which on the project machine has made the same run 1.5-3x slower from
+one minute to the next: compare only figures of one call, and repeat it.
 """
 import argparse
 import json
@@ -124,6 +129,30 @@ def _psi_some_us():
     except OSError:
         return None
     return None
+
+
+def _stat_jiffies():
+    """(steal, total) CPU time of the whole machine [jiffies] from /proc/stat, or None.
+
+    Steal is time the hypervisor gave this machine's virtual CPUs to someone else; the
+    project machine's host has shown 30-100 %.  It does not show a shared physical core
+    or memory bandwidth, which also slow a run down (see benchmarks/README.md)."""
+    try:
+        with open("/proc/stat") as fh:
+            fields = fh.readline().split()
+    except OSError:
+        return None
+    if not fields or fields[0] != "cpu" or len(fields) < 9:
+        return None
+    values = [int(v) for v in fields[1:]]
+    return values[7], sum(values[:8])
+
+
+def _steal(before, after):
+    """Steal fraction of the machine's CPU time between two :func:`_stat_jiffies`."""
+    if before is None or after is None or after[1] <= before[1]:
+        return None
+    return (after[0] - before[0]) / (after[1] - before[1])
 
 
 def _cpu_s():
@@ -223,12 +252,14 @@ def worker_basalseis(bed_path, steps, warmup, repeat, two_regions=False):
     for _ in range(repeat):
         r0 = sim.rebuilds
         psi0, cpu0, t0 = _psi_some_us(), _cpu_s(), time.perf_counter()
+        jiffies0 = _stat_jiffies()
         sim.run(steps=steps)
         wall = time.perf_counter() - t0
         cpu = _cpu_s() - cpu0
         psi1 = _psi_some_us()
         runs.append(dict(
             wall_s=wall, psteps_per_s=n * steps / wall, cpu_per_wall=cpu / wall,
+            steal=_steal(jiffies0, _stat_jiffies()),
             stall=None if psi0 is None else (psi1 - psi0) * 1e-6 / wall,
             rebuilds=sim.rebuilds - r0))
     end_state = state()
@@ -353,11 +384,12 @@ def run_lammps(bed, data_path, ranks, steps, warmup, repeat, lmp, mpirun, env, t
              "-var", "repeat", str(repeat)]
     if ranks > 1:
         args = [mpirun, "-np", str(ranks)] + args
-    psi0, t0 = _psi_some_us(), time.perf_counter()
+    psi0, t0, jiffies0 = _psi_some_us(), time.perf_counter(), _stat_jiffies()
     proc = subprocess.run(args, env=env, cwd=workdir, capture_output=True, text=True,
                           timeout=timeout)
     wall = time.perf_counter() - t0
     psi1 = _psi_some_us()
+    steal = _steal(jiffies0, _stat_jiffies())
     text = open(log).read() if os.path.exists(log) else ""
     if proc.returncode != 0:
         tail = (text[-2000:] or proc.stdout[-2000:]) + proc.stderr[-2000:]
@@ -384,7 +416,7 @@ def run_lammps(bed, data_path, ranks, steps, warmup, repeat, lmp, mpirun, env, t
         free_psteps_per_s=best["psteps_per_s"] * n_free / n,
         mem_bytes_per_particle=(mem[-1] * ranks * 2**20 / n) if mem else None,
         wall_s=wall, stall=None if psi0 is None else (psi1 - psi0) * 1e-6 / wall,
-        start=state(timed[0]["thermo_first"]), end=state(timed[-1]["thermo_last"]),
+        steal=steal, start=state(timed[0]["thermo_first"]), end=state(timed[-1]["thermo_last"]),
         log=log, cmd=" ".join(args))
 
 
@@ -557,7 +589,8 @@ def main(argv=None):
                       f"{b['psteps_per_s'] / 1e6:7.2f} Mpart-steps/s  "
                       f"{b['mem_bytes_per_particle']:6.0f} B/particle  "
                       f"(cpu/wall {b['best']['cpu_per_wall']:.2f}, stall "
-                      f"{_fmt(b['best']['stall'], '.0%')}, rebuilds {b['best']['rebuilds']})",
+                      f"{_fmt(b['best']['stall'], '.0%')}, steal "
+                      f"{_fmt(b['best']['steal'], '.0%')}, rebuilds {b['best']['rebuilds']})",
                       flush=True)
             except (RuntimeError, subprocess.TimeoutExpired) as exc:
                 row["basalseis_error"] = str(exc)
@@ -573,7 +606,8 @@ def main(argv=None):
                     print(f"  LAMMPS   {t} rank: {lm['psteps_per_s'] / 1e6:7.2f} "
                           f"Mpart-steps/s  {_fmt(lm['mem_bytes_per_particle'], '6.0f')} "
                           f"B/particle  (cpu {lm['best']['cpu_pct']}%, stall "
-                          f"{_fmt(lm['stall'], '.0%')}, neigh builds "
+                          f"{_fmt(lm['stall'], '.0%')}, steal {_fmt(lm['steal'], '.0%')}, "
+                          f"neigh builds "
                           f"{lm['best']['neigh_builds']})", flush=True)
                 except (RuntimeError, subprocess.TimeoutExpired) as exc:
                     print(f"  LAMMPS {t} rank failed: {exc}", flush=True)
@@ -604,8 +638,8 @@ def main(argv=None):
     print("Sanity (per free grain, over the timed runs): KE in m g d, centre-of-mass height "
           "change in d, neighbour rebuilds")
     print("| bed | threads | code | KE start | KE end | d(ycm)/d | rebuilds | "
-          "cpu/wall (or %CPU) | stall |")
-    print("|---|---:|---|---:|---:|---:|---:|---:|---:|")
+          "cpu/wall (or %CPU) | stall | steal |")
+    print("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|")
     for r in results:
         b = r.get("basalseis")
         reb = b["end"]["rebuilds"] - b["start"]["rebuilds"] if b else 0
@@ -613,14 +647,15 @@ def main(argv=None):
             print(f"| {r['bed']} | {r['threads']} | basalseis | {b['start']['ke_mgd']:.2e} | "
                   f"{b['end']['ke_mgd']:.2e} | {b['end']['ycm_d'] - b['start']['ycm_d']:+.2e} | "
                   f"{reb} | {b['best']['cpu_per_wall']:.2f} | "
-                  f"{_fmt(b['best']['stall'], '.0%')} |")
+                  f"{_fmt(b['best']['stall'], '.0%')} | {_fmt(b['best']['steal'], '.0%')} |")
         lm = r.get("lammps")
         if lm:
             nb = sum(x["neigh_builds"] or 0 for x in lm["runs"])
             print(f"| {r['bed']} | {r['threads']} | LAMMPS | {lm['start']['ke_mgd']:.2e} | "
                   f"{lm['end']['ke_mgd']:.2e} | "
                   f"{lm['end']['ycm_d'] - lm['start']['ycm_d']:+.2e} | {nb} | "
-                  f"{lm['best']['cpu_pct']}% | {_fmt(lm['stall'], '.0%')} |")
+                  f"{lm['best']['cpu_pct']}% | {_fmt(lm['stall'], '.0%')} | "
+                  f"{_fmt(lm['steal'], '.0%')} |")
     print()
     print(f"total wall time {time.perf_counter() - t_start:.0f} s; LAMMPS logs in {workdir}")
     if args.json:
