@@ -228,6 +228,17 @@ def _gas(n_side=10):
 
 
 def test_ctrl_c_in_system_run_returns_within_a_second_at_a_consistent_step():
+    # with Python's own handler, as in a terminal: a process that a non-interactive shell
+    # starts in the background (``pytest &``) inherits SIGINT ignored, and Python keeps that
+    # (this test then ran all 1e7 steps and failed)
+    saved = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        _ctrl_c_in_system_run()
+    finally:
+        signal.signal(signal.SIGINT, saved)
+
+
+def _ctrl_c_in_system_run():
     sim = _gas()
     sim.run(steps=10)  # compiled before the clock starts
     twin = _gas()
