@@ -264,9 +264,12 @@ def _ctrl_c_in_system_run():
 def test_ctrl_c_in_cli_run_ends_with_the_resume_command(tmp_path):
     scene = write_scene(_cell(), tmp_path / "cell.toml")
     out = tmp_path / "cell.nc"
+    # the child gets SIGINT's default disposition, as from a terminal (a shell's background
+    # job, and so a child of pytest run as one, inherits it ignored; Python then keeps it)
     proc = subprocess.Popen([sys.executable, "-m", "basalseis.cli", "run", str(scene), "-o", str(out),
                              "--duration", "5", "--no-progress"], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 600
     while not os.path.exists(str(out) + ".checkpoint.npz") and time.monotonic() < deadline:
         if proc.poll() is not None:
