@@ -331,7 +331,7 @@ def _synth(args):
 
             present = [c for c in ("x", "y", "z") if f"force_{c}" in ds.data_vars]
             with warnings.catch_warnings():
-                warnings.simplefilter("default")  # say once if I < 0.1 makes the scaling doubtful
+                warnings.simplefilter("default")  # say once if I <= 0.26 makes the scaling doubtful
                 fields = {"force_y": field_force(ds, args.footprint, seed=args.seed, component="y")}
                 # "sum" draws the same segments for every component (they stay coherent); random-phase
                 # "synthesis" gets its own phases per component, so the components are independent

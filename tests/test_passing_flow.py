@@ -172,11 +172,12 @@ def test_flow_force_psd_from_a_run():
     rng = np.random.default_rng(4)
     run = xr.Dataset({"force_y": ("time", 3.7 + 0.2 * rng.standard_normal(n))},
                      attrs={"sampling_rate": fs, "plate_area": area, "inertial_number": 0.2})
-    out = flow_force_psd(np.array([10.0, 100.0, 1000.0]), run=run)
+    with pytest.warns(upscale.UncorrelatedForcingWarning, match="0.2 <= 0.26"):  # measured correlated at I = 0.2
+        out = flow_force_psd(np.array([10.0, 100.0, 1000.0]), run=run)
     # log bins at 1 kHz hold ~1500 periodogram bins: 2.6 % scatter; at 100 Hz ~150 (8 %); 10 Hz, 1 bin: skip it
     np.testing.assert_allclose(out.values[1:], 2 * 0.04 / fs / area, rtol=0.3)
     assert out.values[2] == pytest.approx(2 * 0.04 / fs / area, rel=0.1)
-    assert out.attrs["uncorrelated_forcing_assumption"] == "satisfied"
+    assert out.attrs["uncorrelated_forcing_assumption"] == "violated"
 
 
 # --------------------------------------------------------------------------

@@ -83,17 +83,39 @@ def test_scale_psd_dataarray_and_warning():
     p = xr.DataArray(np.ones(5), dims="frequency", attrs={"units": "N^2/Hz", "long_name": "psd",
                                                           "inertial_number": 0.5})
     with warnings.catch_warnings():
-        warnings.simplefilter("error")  # I = 0.5 >= 0.1: no warning
+        warnings.simplefilter("error")  # I = 0.5, above every plate measured: no warning
         out = upscale.scale_psd(p, 0.04, 4.0)
     np.testing.assert_array_equal(out.values, 100.0 * np.ones(5))
     assert out.attrs["units"] == "N^2/Hz" and out.attrs["footprint_area"] == 4.0
-    assert out.attrs["uncorrelated_forcing_assumption"] == "satisfied"
-    with pytest.warns(UncorrelatedForcingWarning):
+    assert out.attrs["uncorrelated_forcing_assumption"] == "unmeasured"
+    with pytest.warns(UncorrelatedForcingWarning, match="below the seed's 0.1"):
         out = upscale.scale_psd(p.assign_attrs(inertial_number=1e-3), 0.04, 4.0)
     assert out.attrs["uncorrelated_forcing_assumption"] == "violated"
     with pytest.warns(UncorrelatedForcingWarning):
         upscale.scale_psd(np.ones(3), 0.04, 4.0, inertial_number=0.05)
     assert issubclass(UncorrelatedForcingWarning, UserWarning)
+
+
+def test_the_warning_covers_every_measured_inertial_number_and_says_by_how_much():
+    """The 40 d plates at I = 0.08-0.21 measure P_sc failing above the seed's 0.1 (docs/validation/upscaling.md)."""
+    top = upscale.CORRELATED_UP_TO_INERTIAL_NUMBER
+    assert top == 0.26 and upscale.SEED_CORRELATED_BELOW_INERTIAL_NUMBER == 0.1
+    with pytest.warns(UncorrelatedForcingWarning) as caught:
+        status = upscale.forcing_assumption(0.21, area_ratio=100.0)
+    text = str(caught[0].message)
+    assert status == "violated" and "above the seed's 0.1" in text
+    assert "4-16x" in text and "100x the plate" in text and "upscaling.md" in text
+    with pytest.warns(UncorrelatedForcingWarning):
+        assert upscale.forcing_assumption(top) == "violated"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert upscale.forcing_assumption(top * 1.001) == "unmeasured"
+        assert upscale.forcing_assumption(None) == "unchecked"
+    assert upscale.assumption_status(0.0999) == upscale.assumption_status(0.2) == "violated"
+    with pytest.raises(ValueError, match="inertial_number"):
+        upscale.assumption_status(-1.0)
+    with pytest.warns(DeprecationWarning, match="SEED_CORRELATED_BELOW_INERTIAL_NUMBER"):
+        assert upscale.CORRELATED_BELOW_INERTIAL_NUMBER == 0.1
 
 
 # --------------------------------------------------------------------------
@@ -104,12 +126,12 @@ def test_field_force_sum_method():
     plate = 50.0 + 2.0 * ar1(n, 0.5, np.random.default_rng(11))
     ds = make_run(plate, inertial_number=0.3)
     with warnings.catch_warnings():
-        warnings.simplefilter("error")  # I >= 0.1: the assumption holds, no warning
+        warnings.simplefilter("error")  # I = 0.3, above every plate measured: no warning
         field = upscale.field_force(ds, m * PLATE, seed=1, duration=n / FS / m)
     assert field.attrs["method"] == "sum" and field.attrs["n_realisations"] == m
     assert field.attrs["units"] == "N" and field.attrs["long_name"]
     assert field.attrs["footprint_area"] == m * PLATE and field.attrs["plate_area"] == PLATE
-    assert field.attrs["uncorrelated_forcing_assumption"] == "satisfied"
+    assert field.attrs["uncorrelated_forcing_assumption"] == "unmeasured"
     assert field.sizes["time"] == n // m and field["time"].attrs["units"] == "s"
     # Mean scales exactly with area (each summed segment is de-meaned): rounding only.
     assert float(field.mean()) == pytest.approx(m * plate.mean(), rel=1e-12)
@@ -530,8 +552,10 @@ def test_scale_psd_coherence_method():
     power = xr.DataArray(p, dims="frequency", coords={"frequency": f}, attrs={"inertial_number": 0.5})
     old = upscale.scale_psd(power, ds.attrs["plate_area"], 10.0 * ds.attrs["plate_area"])
     np.testing.assert_allclose(old.values, 10.0 * p, rtol=1e-15)  # default unchanged: Eq. P_sc
-    new = upscale.scale_psd(power, ds.attrs["plate_area"], 10.0 * ds.attrs["plate_area"], method="coherence",
-                            coherence=coh)
+    with pytest.warns(upscale.CoherenceExtrapolationWarning, match="10x the plate") as caught:
+        new = upscale.scale_psd(power, ds.attrs["plate_area"], 10.0 * ds.attrs["plate_area"], method="coherence",
+                                coherence=coh)
+    assert "bound" not in str(caught[0].message)  # l = 0.6 tile, the bound 2 tiles
     model = upscale.fit_coherence(coh)
     gain = (upscale.footprint_psd(coh, 10.0 * ds.attrs["plate_area"], model=model)["power"]
             / upscale.footprint_psd(coh, ds.attrs["plate_area"], model=model, lid=True, periodic=True)["power"])
@@ -544,6 +568,16 @@ def test_scale_psd_coherence_method():
     # and 3 and the fit finds l = 0.58 tile, not 0.7: 9.6-9.8 over seeds.
     # 8 % holds both.
     assert np.median(gain.values) == pytest.approx(10.0, rel=0.08)
+    # a length at its bound (half the 4-tile plate) makes that band a lower limit, and the warning says where
+    bounded = model.copy(deep=True)
+    bounded["correlation_length_z"][1] = 2.0 * coh.attrs["tile_length_z"]
+    lo, hi = float(bounded["band_low"][1]), float(bounded["band_high"][1])
+    with pytest.warns(upscale.CoherenceExtrapolationWarning, match=f"{lo:.3g}-{hi:.3g} Hz a correlation length"):
+        upscale.scale_psd(power, ds.attrs["plate_area"], 10.0 * ds.attrs["plate_area"], method="coherence",
+                          coherence=coh, model=bounded)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the plate itself: nothing extrapolated
+        upscale.scale_psd(power, ds.attrs["plate_area"], ds.attrs["plate_area"], method="coherence", coherence=coh)
 
 
 COH = upscale.tile_coherence(tile_run(np.random.default_rng(37).normal(size=(512, 4, 4))))

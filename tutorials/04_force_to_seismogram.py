@@ -12,8 +12,10 @@
 #    footprint A_p [m^2]. If the forcing is uncorrelated in space, the footprint
 #    holds M = A_p / A_plate independent plates, so the mean force scales by M and the
 #    PSD of the fluctuation by M too (seed Eq. P_sc): Lambda falls as 1 / M. Below
-#    I ~ 0.1 the seed observes basal forces correlated in space (force chains), and
-#    there the scaling is an approximation (an `UncorrelatedForcingWarning` says so).
+#    I ~ 0.1 the seed observes basal forces correlated in space (force chains); our
+#    plates measure them correlated at every I up to 0.26, the highest measured, and
+#    there the scaling underestimates the footprint's PSD (an
+#    `UncorrelatedForcingWarning` says by how much).
 # 2. **The path.** Rayleigh waves of a vertical point force on the ground (Tsai et al.
 #    2012): |G| [m/N] falls with distance as r^-1/2 and with attenuation as
 #    exp(-pi f r / (v_u Q)), so high frequencies die within a few hundred metres.

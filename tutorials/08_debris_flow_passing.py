@@ -65,9 +65,10 @@ times = np.arange(0.0, DURATION + STEP / 2, STEP)
 # ## The basal force of one flow state
 #
 # `flow_force_psd` interpolates the table's spectra in log I between the two rows
-# that bracket the flow's I. Below I = 0.1 the seed finds force chains, and the area
-# scaling that assumes independent forces is an approximation: an
-# `UncorrelatedForcingWarning` says so (collected and reported once here).
+# that bracket the flow's I. Below I = 0.1 the seed finds force chains, and our plates
+# measure correlated forces up to I = 0.26, so the area scaling that assumes independent
+# forces underestimates the footprint's PSD there: an `UncorrelatedForcingWarning` says
+# by how much (collected and reported once here).
 
 # %%
 with warnings.catch_warnings():
@@ -121,7 +122,7 @@ with warnings.catch_warnings(record=True) as caught:
         peaks.append(10 * np.log10(p.values[band, 0].sum() * df))
         print(f"  I = {inertial:<6g} peak ground velocity power {BAND[0]:g}-{BAND[1]:g} Hz: {peaks[-1]:7.1f} dB "
               f"re 1 (m/s)^2 ({s.attrs['uncorrelated_forcing_assumption']} uncorrelated forcing)")
-print(f"  ({len(caught)} UncorrelatedForcingWarning: the area scaling is approximate below I = 0.1)")
+print(f"  ({len(caught)} UncorrelatedForcingWarning: the area scaling underestimates the PSD at I <= 0.26)")
 
 # %% [markdown]
 # ## Figures

@@ -7,8 +7,10 @@ plates, so fluctuation power adds, P_sc(f) = (A_p / A_0) P(f) (Eq. P_sc),
 fluctuation amplitudes grow with sqrt(A_p / A_0) and the mean force with
 A_p / A_0 [1]_ [2]_. The seed itself notes that the assumption fails where
 forces are correlated in space, for inertial numbers below about 0.1; the
-functions here then warn with :class:`UncorrelatedForcingWarning` and say so
-in the result's attributes.
+plates of docs/validation/upscaling.md measure it failing at every I they
+reach, up to 0.26. The functions here then warn with
+:class:`UncorrelatedForcingWarning`, naming the measured error, and say so in
+the result's attributes.
 
 The measured alternative: :func:`tile_coherence` estimates the cross-spectra
 of the plate's tiles against their streamwise and spanwise separation,
@@ -45,9 +47,13 @@ from .._deprecation import sampling_rate_of
 from . import records, spectra
 
 __all__ = [
-    "CORRELATED_BELOW_INERTIAL_NUMBER",
+    "SEED_CORRELATED_BELOW_INERTIAL_NUMBER",
+    "CORRELATED_UP_TO_INERTIAL_NUMBER",
     "UncorrelatedForcingWarning",
+    "CoherenceExtrapolationWarning",
     "forcing_assumption",
+    "assumption_status",
+    "MEASURED_UNDERESTIMATE",
     "scale_psd",
     "field_force",
     "plate_size_effect",
@@ -57,57 +63,104 @@ __all__ = [
 ]
 
 #: Inertial number below which the seed observes spatially correlated basal
-#: forces, so that area scaling by independent plates is not justified.
-CORRELATED_BELOW_INERTIAL_NUMBER = 0.1
+#: forces ("the assumption of uncorrelated forcing breaks down in inertial
+#: states where I < 10^-1").
+SEED_CORRELATED_BELOW_INERTIAL_NUMBER = 0.1
+
+#: Highest inertial number at which basalseis has measured the coherence of the
+#: basal force (the 8 d and 16 d plates of the cell-size campaign at
+#: coarse-grained I = 0.26; docs/validation/upscaling.md). On every plate
+#: measured, I = 0.010-0.26, Lambda A grows with the sub-plate's area where
+#: Eq. P_sc holds it constant, so the assumption fails up to here, above the
+#: seed's 0.1. Above it nothing is measured: the seed says P_sc holds.
+CORRELATED_UP_TO_INERTIAL_NUMBER = 0.26
+
+#: What the measured coherence says P_sc misses on a field footprint (a free
+#: surface: the lid's plate-wide part removed), from the 40 d x 40 d plates of
+#: docs/validation/upscaling.md; quoted by the warning.
+MEASURED_UNDERESTIMATE = (
+    "on the 40 d x 40 d plates a field footprint's PSD is A_c / A_tile = 4-16x P_sc's at 100 Hz-3.16 kHz at "
+    "I ~ 0.21 and 8-46x at 316 Hz-3.16 kHz at I = 0.08 (lower limits: the correlation lengths grew with the "
+    "plate), 1.0-1.3x outside that band")
 
 
 class UncorrelatedForcingWarning(UserWarning):
     """Area scaling assumed uncorrelated forces, but the flow correlates them.
 
-    Raised (as a warning) when a run's inertial number is below
-    :data:`CORRELATED_BELOW_INERTIAL_NUMBER`, where the seed observes force
-    chains spanning the domain, so a footprint is not a sum of independent
-    plates and P_sc = (A_p / A_0) P is at best an approximation.
+    Raised (as a warning) when a run's inertial number is at or below
+    :data:`CORRELATED_UP_TO_INERTIAL_NUMBER`: there the measured coherence
+    of the basal force (every plate of docs/validation/upscaling.md; the
+    seed: below :data:`SEED_CORRELATED_BELOW_INERTIAL_NUMBER`, force chains
+    spanning the domain) makes a footprint more than a sum of independent
+    plates, and P_sc = (A_p / A_0) P underestimates its PSD.
     """
 
 
-def forcing_assumption(inertial_number, *, stacklevel=3):
-    """Check the uncorrelated-forcing assumption and warn where it fails.
+class CoherenceExtrapolationWarning(UserWarning):
+    """A footprint PSD summed over the measured coherence extends beyond the plate that measured it.
+
+    Issued by ``scale_psd(method="coherence")`` when the footprint is larger
+    than the plate of the coherence: the message gives the factor, the bands
+    where a fitted correlation length sits at its bound (half the plate,
+    where the result is a lower limit), and that the lid's plate-wide part
+    was removed.
+    """
+
+
+def forcing_assumption(inertial_number, *, area_ratio=None, stacklevel=3):
+    """Check the uncorrelated-forcing assumption (seed Eq. P_sc) and warn where it fails.
 
     Parameters
     ----------
     inertial_number : float or None
         Inertial number I of the run (dimensionless), or None when unknown.
+    area_ratio : float, optional
+        Footprint area over the plate's (dimensionless): how far the scaling
+        extrapolates; named in the warning.
     stacklevel : int
         Passed to :func:`warnings.warn`.
 
     Returns
     -------
     str
-        ``"violated"`` (I < 0.1; an :class:`UncorrelatedForcingWarning` is
-        issued), ``"satisfied"`` (I >= 0.1) or ``"unchecked"`` (I unknown).
-        Used as the ``uncorrelated_forcing_assumption`` attribute of results.
+        Used as the ``uncorrelated_forcing_assumption`` attribute of results:
+
+        * ``"violated"``: I <= :data:`CORRELATED_UP_TO_INERTIAL_NUMBER`
+          (0.26), where the plates measure correlated forcing; an
+          :class:`UncorrelatedForcingWarning` is issued with the measured
+          size of the error;
+        * ``"unmeasured"``: I above that, where no plate has measured the
+          coherence (the seed takes P_sc to hold above I = 0.1); no warning;
+        * ``"unchecked"``: I unknown.
 
     References
     ----------
-    .. [1] Zrelak, Breard & Dufek, *JGR: Earth Surface*: "the assumption of
-       uncorrelated forcing breaks down in inertial states where I < 10^-1".
+    .. [1] Zrelak, Breard & Dufek, *JGR: Earth Surface*, Eq. (P_sc): "the
+       assumption of uncorrelated forcing breaks down in inertial states
+       where I < 10^-1".
+    .. [2] docs/validation/upscaling.md: the coherence measured on the
+       cell-size campaign's plates (issue #24).
     """
-    status = _assumption_status(inertial_number)
+    status = assumption_status(inertial_number)
     if status == "violated":
+        value = float(inertial_number)
+        below = ("below the seed's 0.1" if value < SEED_CORRELATED_BELOW_INERTIAL_NUMBER
+                 else "above the seed's 0.1, where the seed takes P_sc to hold")
+        extent = "" if area_ratio is None else f" The footprint is {float(area_ratio):.3g}x the plate."
         warnings.warn(
             UncorrelatedForcingWarning(
-                f"inertial_number {float(inertial_number):.3g} < {CORRELATED_BELOW_INERTIAL_NUMBER}: basal "
-                "forces are correlated in space (force chains), so scaling fluctuation power with area "
-                "assumes an independence the flow does not have"
+                f"inertial_number {value:.3g} <= {CORRELATED_UP_TO_INERTIAL_NUMBER} ({below}): basal forces are "
+                f"correlated in space on every plate measured (I = 0.010-{CORRELATED_UP_TO_INERTIAL_NUMBER}), so "
+                f"scaling fluctuation power with area (Eq. P_sc) underestimates the footprint's PSD: "
+                f"{MEASURED_UNDERESTIMATE} (docs/validation/upscaling.md).{extent}"
             ),
             stacklevel=stacklevel,
         )
     return status
 
 
-def _assumption_status(inertial_number):
-    """``"violated"``, ``"satisfied"`` or ``"unchecked"`` for an inertial number (no warning)."""
+def assumption_status(inertial_number):
+    """What :func:`forcing_assumption` returns for an inertial number (dimensionless or None), without warning."""
     if inertial_number is None:
         return "unchecked"
     if isinstance(inertial_number, (bool, np.bool_)) or not isinstance(inertial_number, numbers.Real):
@@ -115,7 +168,7 @@ def _assumption_status(inertial_number):
     value = float(inertial_number)
     if not np.isfinite(value) or value <= 0:
         raise ValueError(f"inertial_number must be finite and > 0; got {inertial_number!r}")
-    return "violated" if value < CORRELATED_BELOW_INERTIAL_NUMBER else "satisfied"
+    return "violated" if value <= CORRELATED_UP_TO_INERTIAL_NUMBER else "unmeasured"
 
 
 def _area(value, name):
@@ -149,8 +202,10 @@ def scale_psd(power, plate_area, footprint_area, *, inertial_number=None, method
     footprint_area : float
         Area of the footprint A_p (m^2), > 0.
     inertial_number : float, optional
-        Inertial number of the run (dimensionless); when below 0.1 an
-        :class:`UncorrelatedForcingWarning` is issued. For a DataArray its
+        Inertial number of the run (dimensionless); at or below
+        :data:`CORRELATED_UP_TO_INERTIAL_NUMBER` (0.26) the ``"uncorrelated"``
+        method issues an :class:`UncorrelatedForcingWarning`
+        (:func:`forcing_assumption`). For a DataArray its
         ``attrs["inertial_number"]`` is used when this is None.
     method : {"uncorrelated", "coherence"}
         ``"uncorrelated"`` (default for now): the seed's Eq. P_sc.
@@ -189,7 +244,7 @@ def scale_psd(power, plate_area, footprint_area, *, inertial_number=None, method
     if isinstance(power, xr.DataArray):
         if inertial_number is None:
             inertial_number = power.attrs.get("inertial_number")
-        status = forcing_assumption(inertial_number)
+        status = forcing_assumption(inertial_number, area_ratio=ap / a0)
         out = power * (ap / a0)
         out.attrs = {**power.attrs, "plate_area": a0, "footprint_area": ap,
                      "uncorrelated_forcing_assumption": status}
@@ -197,7 +252,7 @@ def scale_psd(power, plate_area, footprint_area, *, inertial_number=None, method
     p = np.asarray(power)
     if p.dtype.kind not in "iuf":
         raise TypeError(f"power must hold real numbers (N^2/Hz); got dtype {p.dtype}")
-    forcing_assumption(inertial_number)
+    forcing_assumption(inertial_number, area_ratio=ap / a0)
     return p * (ap / a0)
 
 
@@ -327,12 +382,13 @@ def field_force(ds, footprint_area, seed=0, *, duration=None, method="auto", com
         ``footprint_area`` (m^2), ``area_ratio``, ``method``,
         ``n_realisations`` (segments summed, or averaged for the synthesis
         estimate), ``uncorrelated_forcing_assumption`` ("violated",
-        "satisfied" or "unchecked") and ``history``.
+        "unmeasured" or "unchecked": :func:`forcing_assumption`) and ``history``.
 
     Warns
     -----
     UncorrelatedForcingWarning
-        When a run's ``attrs["inertial_number"]`` is below 0.1.
+        When the runs' ``attrs["inertial_number"]`` is at or below
+        :data:`CORRELATED_UP_TO_INERTIAL_NUMBER` (0.26).
 
     Raises
     ------
@@ -381,7 +437,7 @@ def field_force(ds, footprint_area, seed=0, *, duration=None, method="auto", com
             f"footprint_area: method='sum' needs {needed} independent segments of {nperseg / fs:g} s but the "
             f"runs hold {available}; shorten duration, add runs or use method='synthesis'"
         )
-    status = forcing_assumption(_inertial_number(runs))
+    status = forcing_assumption(_inertial_number(runs), area_ratio=ratio)
     rng = np.random.default_rng(seed)
     total = np.concatenate(plates)
     mean = float(np.mean(total))
@@ -541,7 +597,7 @@ def plate_size_effect(ds, *, component="force_y", block_shapes=None, fmin=spectr
         count.append(bx * bz)
     areas = np.array([kx * kz * tile_area for kx, kz in shapes])
     f_mean = np.array(f_mean)
-    status = _assumption_status(ds.attrs.get("inertial_number"))
+    status = assumption_status(ds.attrs.get("inertial_number"))
     return xr.Dataset(
         {
             "mean_frequency": ("plate_size", f_mean, {"units": "Hz", "long_name": "mean frequency"}),
@@ -1277,7 +1333,47 @@ def _scale_psd_coherence(power, a0, ap, inertial_number, coherence, model):
                                coords={"frequency": power["frequency"]})
     if inertial_number is None:
         inertial_number = power.attrs.get("inertial_number")
+    extrapolation = float(footprint.attrs["extrapolation"])
+    if extrapolation > 1.0:
+        _warn_extrapolated(model, extrapolation, footprint.attrs["measured_area"])
     out.attrs = {**power.attrs, "plate_area": a0, "footprint_area": ap,
-                 "uncorrelated_forcing_assumption": _assumption_status(inertial_number),
-                 "upscaling": "coherence", "extrapolation": footprint.attrs["extrapolation"]}
+                 "uncorrelated_forcing_assumption": assumption_status(inertial_number),
+                 "upscaling": "coherence", "extrapolation": extrapolation}
     return out
+
+
+def _bounded_bands(model):
+    """Bands (Hz pairs) of a :func:`fit_coherence` model whose decay has a length at its bound (half the plate)."""
+    needed = ("tiles_x", "tiles_z", "tile_length_x", "tile_length_z")
+    if any(k not in model.attrs for k in needed) or "band_low" not in model or "band_high" not in model:
+        return []  # a model not from fit_coherence: its bounds are unknown
+    longest = max(int(model.attrs["tiles_x"]), int(model.attrs["tiles_z"])) / 2.0
+    out = []
+    for i in range(model.sizes["frequency"]):
+        if float(model["bed_coherence"][i]) < 1e-3:
+            continue  # no decay fitted: no length to bound
+        at_bound = (float(model["correlation_length_x"][i]) >= 0.99 * longest * float(model.attrs["tile_length_x"])
+                    or float(model["correlation_length_z"][i]) >= 0.99 * longest * float(model.attrs["tile_length_z"]))
+        if at_bound:
+            out.append((float(model["band_low"][i]), float(model["band_high"][i])))
+    return out
+
+
+def _warn_extrapolated(model, extrapolation, measured_area, stacklevel=4):
+    """Say how far beyond the measured plate the coherence model is summed, and where it is a lower limit."""
+    bounded = _bounded_bands(model)
+    where = ("; in " + ", ".join(f"{lo:.3g}-{hi:.3g} Hz" for lo, hi in bounded) + " a correlation length sits at "
+             "its bound (half the plate), so the footprint's PSD there is a lower limit") if bounded else ""
+    warnings.warn(CoherenceExtrapolationWarning(
+        f"footprint_area is {extrapolation:.3g}x the plate that measured the coherence ({measured_area:.3g} m^2): "
+        f"beyond it the fitted decay rho = a exp(-|dx|/l_x - |dz|/l_z) is extrapolated and the lid's plate-wide "
+        f"part c is left out (a free surface){where} (docs/validation/upscaling.md)"), stacklevel=stacklevel)
+
+
+def __getattr__(name):
+    if name == "CORRELATED_BELOW_INERTIAL_NUMBER":  # the seed's 0.1 under its old name, for one release
+        from .._deprecation import warn_renamed
+
+        warn_renamed("basalseis.analysis.upscale", name, "SEED_CORRELATED_BELOW_INERTIAL_NUMBER", stacklevel=2)
+        return SEED_CORRELATED_BELOW_INERTIAL_NUMBER
+    raise AttributeError(f"module 'basalseis.analysis.upscale' has no attribute {name!r}")

@@ -602,9 +602,9 @@ def from_trace(stream, inventory, green, footprint_area, diameter, band=None, *,
     2. Scale back: the PSD of F on the footprint, times A_plate / footprint_area,
        A_plate = ``attrs["plate_grains"] * diameter^2`` the table's plate for
        these grains (forces uncorrelated in space, seed Eq. P_sc; where the
-       estimate is I < 0.1 an
+       estimate is I <= 0.26, where the plates measure correlated forcing, an
        :class:`~basalseis.analysis.upscale.UncorrelatedForcingWarning` says that this
-       is an approximation).
+       is an approximation and by how much it errs).
     3. Average it in the table's log bins and form f_mean over ``band`` and,
        with ``normal_stress``, Lambda over ``band`` (the mean force is
        normal_stress * A_plate: a seismometer does not see it).
@@ -742,8 +742,10 @@ def from_trace(stream, inventory, green, footprint_area, diameter, band=None, *,
         notes.append(f"the water level limits the deconvolution over {100 * weak.mean():.0f} % of the band: "
                      f"the instrument and path hardly pass it; the force there is underestimated.")
     if assumption == "violated":
-        notes.append("At I < 0.1 basal forces are correlated in space (seed), so scaling the footprint's PSD "
-                     "to the plate by area is an approximation (an UncorrelatedForcingWarning was issued).")
+        notes.append(f"At I <= {upscale.CORRELATED_UP_TO_INERTIAL_NUMBER} basal forces are correlated in space "
+                     "(measured on every plate up to that I; the seed: below 0.1), so scaling the footprint's PSD "
+                     "to the plate by area is an approximation (an UncorrelatedForcingWarning was issued, with "
+                     "the measured error).")
     if normal_stress is None:
         notes.append("Lambda not used: a seismometer does not see the mean force; give normal_stress (Pa).")
     if estimate.undecidable:

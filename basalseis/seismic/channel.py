@@ -396,9 +396,10 @@ def flow_force_psd(frequency, inertial_number=None, diameter=None, *, normal_str
         ``inertial_number``, ``diameter``, ``normal_stress`` (Pa), ``source``,
         ``table_frequency_range`` (Hz: below it the spectrum is held at its
         lowest bin's value, white; above, at its highest) and
-        ``uncorrelated_forcing_assumption`` (``"violated"`` below I = 0.1,
+        ``uncorrelated_forcing_assumption`` (``"violated"`` at I <= 0.26,
         where :class:`~basalseis.analysis.upscale.UncorrelatedForcingWarning` is issued;
-        ``"unchecked"`` when I is unknown).
+        ``"unmeasured"`` above; ``"unchecked"`` when I is unknown:
+        :func:`~basalseis.analysis.upscale.forcing_assumption`).
 
     Raises
     ------

@@ -983,8 +983,9 @@ def evolving_spectrogram(runs, footprint_area=4.0, *, green=None, response=None,
         One-sided PSD in N^2/Hz (no ``green``) or the station unit of
         ``output``. ``time`` (s) runs through the runs end to end;
         coordinates ``inertial_number`` and ``run`` (index in ``runs``) along
-        it. A run with I < 0.1 violates the uncorrelated-forcing assumption
-        of the scaling; one :class:`~basalseis.analysis.upscale.UncorrelatedForcingWarning`
+        it. A run with I <= 0.26 violates the uncorrelated-forcing assumption
+        of the scaling (:func:`~basalseis.analysis.upscale.forcing_assumption`);
+        one :class:`~basalseis.analysis.upscale.UncorrelatedForcingWarning`
         names them and ``attrs["uncorrelated_forcing_assumption"]`` says so.
 
     References
@@ -1014,7 +1015,7 @@ def evolving_spectrogram(runs, footprint_area=4.0, *, green=None, response=None,
         spec = spectra.spectrogram(run, segment_duration=segment_duration, component=component)
         ratio = area / float(run.attrs["plate_area"])
         value = np.asarray(spec.values) * ratio
-        if float(run.attrs["inertial_number"]) < upscale.CORRELATED_BELOW_INERTIAL_NUMBER:
+        if upscale.assumption_status(float(run.attrs["inertial_number"])) == "violated":
             violated.append(i)
         t = np.asarray(spec["time"].values)
         t = t - t[0] + spec.attrs["segment_duration"] / 2.0
@@ -1033,8 +1034,9 @@ def evolving_spectrogram(runs, footprint_area=4.0, *, green=None, response=None,
         long_name = f"ground {output.lower()} PSD, {motion} channel"
     if violated:
         warnings.warn(upscale.UncorrelatedForcingWarning(
-            f"runs {violated} have inertial numbers below {upscale.CORRELATED_BELOW_INERTIAL_NUMBER}: their forces "
-            "are correlated in space, so the area scaling to the footprint assumes an independence they lack"),
+            f"runs {violated} have inertial numbers at or below {upscale.CORRELATED_UP_TO_INERTIAL_NUMBER}, where "
+            "the plates measure basal forces correlated in space, so the area scaling to the footprint (Eq. P_sc) "
+            f"assumes an independence they lack: {upscale.MEASURED_UNDERESTIMATE} (docs/validation/upscaling.md)"),
             stacklevel=2)
     return xr.DataArray(
         values,
@@ -1051,7 +1053,7 @@ def evolving_spectrogram(runs, footprint_area=4.0, *, green=None, response=None,
             "long_name": long_name,
             "footprint_area": area,
             "segment_duration": float(segment_duration),
-            "uncorrelated_forcing_assumption": "violated" if violated else "satisfied",
+            "uncorrelated_forcing_assumption": "violated" if violated else "unmeasured",
             "history": (f"basalseis {__version__} seismic.evolving_spectrogram: steady runs sorted by I, PSD x "
                         f"footprint/plate area (Eq. P_sc)" + (f", through {_green_label(green)}" if green else "")),
         },
