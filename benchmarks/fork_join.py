@@ -132,29 +132,29 @@ def worker_bed(size, steps):
     bad = np.zeros((max(len(s._rows), len(s._bounds)) - 1, 2), np.int64)
 
     @njit
-    def pair_loop(k, x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, fbuf,
-                  tbuf, box, periodic, kn, c_e, kt, er, mu, dt, fr, bad):
+    def pair_loop(k, x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, f, tq, fhalo,
+                  thalo, box, periodic, kn, c_e, kt, er, mu, dt, fr, bad):
         for _ in range(k):
             engine.pair_forces(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows,
-                               fbuf, tbuf, box, periodic, kn, c_e, kt, er, mu, dt, fr, bad)
+                               f, tq, fhalo, thalo, box, periodic, kn, c_e, kt, er, mu, dt, fr, bad)
 
     @njit
-    def particle_pass(k, x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, g, dt,
+    def particle_pass(k, x, v, w, f, tq, acc, fhalo, thalo, rows, invm, invi, radius, fixed, g, dt,
                       bounds, wa, wp, ws, wh, wf, kn, c_e, kt, er, mu, fr, bad, box, periodic,
                       xb, md, fext):
         for _ in range(k):
-            engine.reduce_kick(x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, g,
+            engine.reduce_kick(x, v, w, f, tq, acc, fhalo, thalo, rows, invm, invi, radius, fixed, g,
                                dt, bounds, wa, wp, ws, wh, wf, kn, c_e, kt, er, mu, dt, fr,
                                False, bad, False, box, periodic, xb, 1.0, md, fext)
 
     def run_pairs(k):
         pair_loop(k, s._x, s._v, s._w, acc, s._radius, s._invm, s._start, s._nbr, s._hist,
-                  s._touch, s._rows, s._fbuf, s._tbuf, s.box, s.periodic, mat.kn,
+                  s._touch, s._rows, s._f, s._tq, s._fhalo, s._thalo, s.box, s.periodic, mat.kn,
                   mat.damping_factor, mat.kt, mat.etat_ratio, mat.friction, s.dt,
                   mat.frictional, bad)
 
     def run_particles(k):
-        particle_pass(k, s._x, s._v, s._w, s._f, s._tq, acc, s._fbuf, s._tbuf, s._invm,
+        particle_pass(k, s._x, s._v, s._w, s._f, s._tq, acc, s._fhalo, s._thalo, s._rows, s._invm,
                       s._invi, s._radius, s._fixed, s._gravity, s.dt, s._bounds,
                       s._wall_axis, s._wall_pos, s._wall_sign, s._wall_hist, s._wall_fbuf,
                       mat.kn, mat.damping_factor, mat.kt, mat.etat_ratio, mat.friction,

@@ -386,29 +386,56 @@ def test_overlapping_positions_are_refused_with_the_pair(gap, ok):
         sim.add_particles(x, R)
 
 
-def test_forces_and_torques_live_in_the_first_chunks_buffers():
-    """f and tq are views of the pair loop's first per-chunk buffers (48 B per particle
-    less, engine.pair_forces), on one chunk and on two, and stay so through runs and a
-    change of positions, and the forces after a run obey Newton's third law to round-off.
-    (A force left in a buffer from an earlier step is caught by
+def test_the_pair_loop_writes_forces_directly_but_for_a_small_halo():
+    """The pair loop adds each chunk's forces to f and tq directly where no earlier chunk
+    writes, and into a halo below that (engine.pair_forces, engine._row_chunks): on one
+    chunk there is no halo; on two and three the halos cover exactly the particles an
+    earlier chunk's pairs reach, which for grains stored layer by layer is a small part of
+    the cell; the layout partitions the particles; and the forces after a run obey Newton's
+    third law to round-off.  (A force left in a buffer from an earlier step is caught by
     test_one_call_equals_single_steps and test_settling_packing_fraction_and_plate_force:
     without kick_drift's clearing both fail.)"""
     import numba
     before = numba.get_num_threads()
     try:
-        for threads in sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)}):
+        for threads in sorted({1, min(2, numba.config.NUMBA_NUM_THREADS), min(3, numba.config.NUMBA_NUM_THREADS)}):
             numba.set_num_threads(threads)
             sim = dense_gas(restitution=0.6, friction=0.5, spacing=1.006, jitter=0.005,
-                            n_side=11)  # 1 331 grains: two chunks on two threads
+                            n_side=11)  # 1 331 grains: a chunk per thread
             sim.run(steps=100)
-            assert sim._fbuf.shape[0] == threads
-            assert np.shares_memory(sim._f, sim._fbuf[0])
-            assert np.shares_memory(sim._tq, sim._tbuf[0])
+            rows, n = sim._rows, sim.n_particles
+            assert rows.shape == (threads + 1, 3) and tuple(rows[-1, :2]) == (n, n)
+            assert sim._fhalo.shape == sim._thalo.shape == (rows[-1, 2], 3)
+            # the halo of chunk c: from its first row to one past the last particle the
+            # earlier chunks' pairs write (their rows i and neighbours j)
+            start, nbr = sim._start, sim._nbr
+            top = -1
+            for c in range(threads):
+                assert rows[c, 1] == max(rows[c, 0], top + 1)
+                assert rows[c, 2] == (rows[:c, 1] - rows[:c, 0]).sum()
+                for i in range(rows[c, 0], rows[c + 1, 0]):
+                    if start[i + 1] > start[i]:
+                        top = max(top, i, int(nbr[start[i]:start[i + 1]].max()))
+            assert np.all(np.diff(rows[:, 1]) >= 0)  # rows[c, 1]:rows[c+1, 1] partition them
+            assert not sim._fhalo.any() and not sim._thalo.any()  # the particle pass zeroed them
             after_run = sim.forces
             assert np.count_nonzero(np.abs(after_run).sum(axis=1)) > 500
             assert np.abs(after_run.sum(axis=0)).max() < 1e-12 * np.abs(after_run).sum()
             sim.positions = sim.positions
             sim.run(steps=10)
-            assert np.shares_memory(sim._f, sim._fbuf[0])
+            assert not sim._fhalo.any()
+            # this gas is periodic in every direction, so chunk 0's pairs reach the last
+            # layers: the halo is about half the cell. A cell stored layer by layer and
+            # bounded in y (a shear cell's bed) has a halo of about a layer per chunk.
+            if threads == 2:
+                assert 0.3 * n < rows[-1, 2] < 0.7 * n
+                from basalseis.scenes.geometry import build, shear_cell
+                # 12 d x 12 d x 10 d, 1 794 grains in about 10 layers (two chunks): the
+                # halo is the grains within a contact of the chunk boundary, about one
+                # layer (measured 121, 6.7 %); a halo of all the upper chunk would be 47 %
+                cell, _ = build(shear_cell(diameter=0.005, size=(12, 12), height=10, seed=0))
+                cell.run(steps=2)
+                assert cell._rows.shape == (3, 3)
+                assert 0 < cell._rows[-1, 2] < 0.15 * cell.n_particles
     finally:
         numba.set_num_threads(before)

@@ -21,8 +21,10 @@ exerts on them: the force plate) but are never integrated.  Gravity acts on
 free particles only and is not included in ``f``: ``f`` holds contact forces.
 
 Parallelism: the particle and pair loops run over ``nchunk`` chunks.  The
-pair loop writes each chunk's forces into its own buffer (``fbuf[c]``), and
-the buffers are summed in chunk order, so a given thread count gives the
+pair loop writes each chunk's forces where no other chunk writes: into ``f``
+for the particles no earlier chunk reaches, into the chunk's own halo rows
+below those (:func:`pair_forces`), and the particle pass sums ``f`` and the
+halos in chunk order, so a given thread count gives the
 same bits every run; different thread counts differ only in the order of
 the sums (round-off).  Each step needs two barriers (the kicks need every
 pair's force, the next pair loop every particle's new position).  The
@@ -194,11 +196,13 @@ def _pair_chunk_for(frictional):
     tangential branches (measured: 5 % faster pair loop)."""
 
     @njit(**KERNEL)
-    def _pair_row(i, c, x, v, w, acc, radius, invm, start, nbr, hist, touch, fb, tb, box,
-                  hbox, kn, c_e, kt, etat_ratio, mu, dt, bad, hit, sep):
-        """The pairs of list row ``i`` (``i`` unsigned, see :data:`ONE`) into
-        ``fb``, ``tb`` (the buffers of chunk ``c``); ``hit`` and ``sep`` are
-        scratch of at least the row's length."""
+    def _pair_row(i, c, x, v, w, acc, radius, invm, start, nbr, hist, touch, f, tq, fhalo, thalo,
+                  slots, box, hbox, kn, c_e, kt, etat_ratio, mu, dt, bad, hit, sep):
+        """The pairs of list row ``i`` (``i`` unsigned, see :data:`ONE`) into the
+        buffers of chunk ``c``: ``f``, ``tq`` from particle ``slots[0]`` on, its
+        halo rows ``fhalo``, ``thalo`` below (``slots = (lo, base, offset)``, see
+        :func:`_row_chunks`); ``hit`` and ``sep`` are scratch of at least the row's
+        length."""
         hdt = 0.5 * dt
         # quantities of particle i, loaded once per row
         xi0 = x[i, 0]
@@ -279,9 +283,7 @@ def _pair_chunk_for(frictional):
                         fxi -= fn * nx
                         fyi -= fn * ny
                         fzi -= fn * nz
-                        fb[j, 0] += fn * nx
-                        fb[j, 1] += fn * ny
-                        fb[j, 2] += fn * nz
+                        _add_scaled(f, fhalo, j, slots, fn, nx, ny, nz)
         # pass 2: the contacts
         for q in range(nhit):
             k = hit[q, 0]
@@ -339,51 +341,95 @@ def _pair_chunk_for(frictional):
             fxi += fx
             fyi += fy
             fzi += fz
-            fb[j, 0] -= fx
-            fb[j, 1] -= fy
-            fb[j, 2] -= fz
+            _subtract(f, fhalo, j, slots, fx, fy, fz)
             if frictional:
                 txi += ri * cx
                 tyi += ri * cy
                 tzi += ri * cz
-                tb[j, 0] += rj * cx
-                tb[j, 1] += rj * cy
-                tb[j, 2] += rj * cz
-        fb[i, 0] += fxi
-        fb[i, 1] += fyi
-        fb[i, 2] += fzi
+                _add_scaled(tq, thalo, j, slots, rj, cx, cy, cz)
+        _add(f, fhalo, i, slots, fxi, fyi, fzi)
         if frictional:
-            tb[i, 0] += txi
-            tb[i, 1] += tyi
-            tb[i, 2] += tzi
+            _add(tq, thalo, i, slots, txi, tyi, tzi)
 
     @njit(**KERNEL)
-    def _pair_chunk(c, x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, fbuf, tbuf, box,
-                    periodic, kn, c_e, kt, etat_ratio, mu, dt, bad):
-        """The pairs of list rows ``rows[c]:rows[c+1]`` into ``fbuf[c]``, ``tbuf[c]``
-        (chunk ``c`` of :func:`pair_forces`, whose arguments these are)."""
+    def _pair_chunk(c, x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, f, tq, fhalo,
+                    thalo, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, bad):
+        """The pairs of list rows ``rows[c, 0]:rows[c+1, 0]`` into ``f``, ``tq`` and
+        the chunk's halo rows of ``fhalo``, ``thalo`` (chunk ``c`` of
+        :func:`pair_forces`, whose arguments these are)."""
         hbox = half_box(box, periodic)
-        fb = fbuf[c]
-        tb = tbuf[c]
-        if c == 0:
-            # fbuf[0] and tbuf[0] hold the forces and torques the last particle pass
-            # stored for fixed particles (see pair_forces): clear them first (only
-            # this chunk writes these buffers)
-            for i in range(np.uint64(0), np.uint64(invm.shape[0])):
-                if invm[i] == 0.0:
-                    fb[i, 0] = 0.0
-                    fb[i, 1] = 0.0
-                    fb[i, 2] = 0.0
-                    tb[i, 0] = 0.0
-                    tb[i, 1] = 0.0
-                    tb[i, 2] = 0.0
-        hit, sep = _row_scratch(start, rows[c], rows[c + 1])
-        for i in range(np.uint64(rows[c]), np.uint64(rows[c + 1])):
+        lo = np.uint64(rows[c, 1])
+        slots = (lo, np.uint64(rows[c, 0]), np.uint64(rows[c, 2]))
+        # f and tq hold the forces and torques the last particle pass stored for
+        # fixed particles (see pair_forces): clear them first in the particles this
+        # chunk alone writes directly, rows[c, 1]:rows[c+1, 1] (see _row_chunks)
+        for i in range(lo, np.uint64(rows[c + 1, 1])):
+            if invm[i] == 0.0:
+                f[i, 0] = 0.0
+                f[i, 1] = 0.0
+                f[i, 2] = 0.0
+                tq[i, 0] = 0.0
+                tq[i, 1] = 0.0
+                tq[i, 2] = 0.0
+        hit, sep = _row_scratch(start, rows[c, 0], rows[c + 1, 0])
+        for i in range(np.uint64(rows[c, 0]), np.uint64(rows[c + 1, 0])):
             if start[i] != start[i + ONE]:
-                _pair_row(i, c, x, v, w, acc, radius, invm, start, nbr, hist, touch, fb, tb,
-                          box, hbox, kn, c_e, kt, etat_ratio, mu, dt, bad, hit, sep)
+                _pair_row(i, c, x, v, w, acc, radius, invm, start, nbr, hist, touch, f, tq, fhalo,
+                          thalo, slots, box, hbox, kn, c_e, kt, etat_ratio, mu, dt, bad, hit, sep)
 
     return _pair_chunk
+
+
+@njit(**KERNEL)
+def _add(direct, halo, j, slots, a0, a1, a2):
+    """Add (a0, a1, a2) where chunk ``c`` of :func:`pair_forces` keeps particle ``j``
+    (unsigned): ``direct[j]`` from its first directly written particle on, else its
+    halo row; ``slots = (lo, base, offset)`` (see :func:`_pair_chunk_for`).  A
+    branch, not a returned array: Numba 0.68 dropped the stores through an array
+    returned in a tuple once inlined into the pair loop's ``prange`` (zero forces)."""
+    lo, base, offset = slots
+    if j >= lo:
+        direct[j, 0] += a0
+        direct[j, 1] += a1
+        direct[j, 2] += a2
+    else:
+        r = offset + (j - base)
+        halo[r, 0] += a0
+        halo[r, 1] += a1
+        halo[r, 2] += a2
+
+
+@njit(**KERNEL)
+def _add_scaled(direct, halo, j, slots, s, a0, a1, a2):
+    """:func:`_add` of s (a0, a1, a2), the product inside each branch: with
+    ``fastmath`` the compiler fuses a multiply and an add into one rounding only
+    within one basic block, so this keeps the bits of ``x += s * a``."""
+    lo, base, offset = slots
+    if j >= lo:
+        direct[j, 0] += s * a0
+        direct[j, 1] += s * a1
+        direct[j, 2] += s * a2
+    else:
+        r = offset + (j - base)
+        halo[r, 0] += s * a0
+        halo[r, 1] += s * a1
+        halo[r, 2] += s * a2
+
+
+@njit(**KERNEL)
+def _subtract(direct, halo, j, slots, a0, a1, a2):
+    """:func:`_add` of (-a0, -a1, -a2), as a subtraction (``x - a`` and
+    ``x + (-a)`` may contract differently under ``fastmath``: other bits)."""
+    lo, base, offset = slots
+    if j >= lo:
+        direct[j, 0] -= a0
+        direct[j, 1] -= a1
+        direct[j, 2] -= a2
+    else:
+        r = offset + (j - base)
+        halo[r, 0] -= a0
+        halo[r, 1] -= a1
+        halo[r, 2] -= a2
 
 
 @njit(**KERNEL)
@@ -407,11 +453,11 @@ def _pair_forces_for(frictional):
 
     @njit(**PARALLEL)
     def pair_forces_(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows,
-                     fbuf, tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, bad):
+                     f, tq, fhalo, thalo, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, bad):
         """See :func:`pair_forces`."""
         for c in prange(rows.shape[0] - 1):
-            chunk(c, x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, fbuf, tbuf, box,
-                  periodic, kn, c_e, kt, etat_ratio, mu, dt, bad)
+            chunk(c, x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, f, tq, fhalo, thalo,
+                  box, periodic, kn, c_e, kt, etat_ratio, mu, dt, bad)
 
     return pair_forces_
 
@@ -420,20 +466,27 @@ def _pair_forces_for(frictional):
 _PAIR_FORCES = {True: _pair_forces_for(True), False: _pair_forces_for(False)}
 
 
-def pair_forces(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, fbuf,
-                tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, frictional, bad):
-    """Contact forces of all listed pairs into per-chunk buffers.
+def pair_forces(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, f,
+                tq, fhalo, thalo, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, frictional, bad):
+    """Contact forces of all listed pairs into ``f``, ``tq`` and the chunks' halos.
 
     ``acc`` (N, 6) holds each particle's acceleration of the last force
     evaluation, ``f/m + g`` [m s^-2] and ``r tau / I`` [m s^-2] (zero for
     fixed particles; see :func:`accelerations`): the dashpots use the
     velocities predicted from it at t + dt.
-    ``rows[c]:rows[c+1]`` are the list rows of chunk ``c``; ``fbuf[c]`` and
-    ``tbuf[c]`` (N, 3) receive its forces [N] and torques [N m] and must be
-    zero on entry, but for the rows of fixed particles (``invm`` 0) in
-    ``fbuf[0]`` and ``tbuf[0]``, which are cleared first.  That is because
-    ``System`` keeps ``f`` and ``tq`` in ``fbuf[0]`` and ``tbuf[0]`` (views, not
-    copies: 48 B per particle less): :func:`reduce_kick` zeroes the buffers
+    ``rows`` is the layout of :func:`_row_chunks`: chunk ``c`` takes the list
+    rows ``rows[c, 0]:rows[c+1, 0]`` and, since the list is half (j > i),
+    writes particles from ``rows[c, 0]`` on; it adds its forces [N] and
+    torques [N m] to ``f`` and ``tq`` (N, 3) directly for the particles no
+    earlier chunk writes (from ``rows[c, 1]`` on), and into its halo rows of
+    ``fhalo`` and ``thalo`` (H, 3; from row ``rows[c, 2]``) below that.  The
+    particle pass sums ``f`` and then the halos in chunk order, so the sums
+    are those of one full buffer per chunk, in the same order (same bits),
+    at the cost of the halos alone: a few B per particle where particles are
+    stored layer by layer.  ``f``, ``tq`` and the halos must be zero on entry,
+    but for the rows of fixed particles (``invm`` 0) in ``f`` and ``tq``,
+    which each chunk clears first in the particles it alone writes directly
+    (``rows[c, 1]:rows[c+1, 1]``): :func:`reduce_kick` zeroes the buffers
     of each particle it sums and then stores the forces of fixed particles
     (always) and of free ones (when the step is not fused) in ``f`` and ``tq``,
     and :func:`kick_drift`, which reads a free particle's stored force, clears
@@ -445,8 +498,8 @@ def pair_forces(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, fbuf,
     only the variant a scene uses compiles; :func:`advance` calls it directly.
     """
     kernel = _PAIR_FORCES[bool(frictional)]
-    kernel(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, fbuf, tbuf, box, periodic,
-           kn, c_e, kt, etat_ratio, mu, dt, bad)
+    kernel(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, f, tq, fhalo, thalo, box,
+           periodic, kn, c_e, kt, etat_ratio, mu, dt, bad)
 
 
 @njit(**KERNEL)
@@ -483,15 +536,16 @@ def accelerations(f, tq, invm, invi, radius, gravity, acc):
 
 
 @njit(**KERNEL)
-def _pass_one(i, c, nsum, x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt, walls, law,
+def _pass_one(i, c, x, v, w, f, tq, acc, fhalo, thalo, rows, invm, invi, radius, fixed, gravity, dt, walls, law,
               hdt, frictional, kick, bad, drift, box, periodic, hbox, x_build, half_skin2, fext):
     """Particle ``i`` (unsigned, see :data:`ONE`) of :func:`reduce_kick`, whose
     arguments these are, with ``walls`` and ``law`` packed as in
     :func:`_reduce_chunk` (the arrays of the state are not packed: Numba 0.68
     inlined a tuple of them into :func:`reduce_kick`'s parallel loop without
     its stores to ``v``, a wrong kick, seen in a scratch run): its force and torque summed
-    over the buffers ``fbuf[:nsum]``, ``tbuf[:nsum]`` (zeroing them), its
-    wall contacts (into ``wall_fbuf[c]``), and its kicks and drift.  Returns
+    over ``f``, ``tq`` and then the halo rows of the chunks of ``rows`` that hold it
+    (zeroing them; see :func:`pair_forces`), its wall contacts (into
+    ``wall_fbuf[c]``), and its kicks and drift.  Returns
     its squared displacement since the list build [m^2] when it drifted, else 0.
     """
     wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf = walls
@@ -506,21 +560,40 @@ def _pass_one(i, c, nsum, x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, f
     tx = 0.0
     ty = 0.0
     tz = 0.0
-    for t in range(nsum):
-        fx += fbuf[t, i, 0]
-        fy += fbuf[t, i, 1]
-        fz += fbuf[t, i, 2]
-        fbuf[t, i, 0] = 0.0
-        fbuf[t, i, 1] = 0.0
-        fbuf[t, i, 2] = 0.0
+    nchunk = rows.shape[0] - 1
+    fx += f[i, 0]
+    fy += f[i, 1]
+    fz += f[i, 2]
+    f[i, 0] = 0.0
+    f[i, 1] = 0.0
+    f[i, 2] = 0.0
+    for t in range(1, nchunk):
+        base = np.uint64(rows[t, 0])
+        if base <= i < np.uint64(rows[t, 1]):
+            r = np.uint64(rows[t, 2]) + (i - base)
+            fx += fhalo[r, 0]
+            fy += fhalo[r, 1]
+            fz += fhalo[r, 2]
+            fhalo[r, 0] = 0.0
+            fhalo[r, 1] = 0.0
+            fhalo[r, 2] = 0.0
     if frictional:
-        for t in range(nsum):
-            tx += tbuf[t, i, 0]
-            ty += tbuf[t, i, 1]
-            tz += tbuf[t, i, 2]
-            tbuf[t, i, 0] = 0.0
-            tbuf[t, i, 1] = 0.0
-            tbuf[t, i, 2] = 0.0
+        tx += tq[i, 0]
+        ty += tq[i, 1]
+        tz += tq[i, 2]
+        tq[i, 0] = 0.0
+        tq[i, 1] = 0.0
+        tq[i, 2] = 0.0
+        for t in range(1, nchunk):
+            base = np.uint64(rows[t, 0])
+            if base <= i < np.uint64(rows[t, 1]):
+                r = np.uint64(rows[t, 2]) + (i - base)
+                tx += thalo[r, 0]
+                ty += thalo[r, 1]
+                tz += thalo[r, 2]
+                thalo[r, 0] = 0.0
+                thalo[r, 1] = 0.0
+                thalo[r, 2] = 0.0
     if not fixed[i]:
         ri = radius[i]
         for q in range(nwall):
@@ -626,7 +699,7 @@ def _pass_one(i, c, nsum, x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, f
 
 
 @njit(**KERNEL)
-def _reduce_chunk(c, x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt,
+def _reduce_chunk(c, x, v, w, f, tq, acc, fhalo, thalo, rows, invm, invi, radius, fixed, gravity, dt,
                   bounds, walls, law, hdt, frictional, kick, bad,
                   drift, box, periodic, x_build, half_skin2, maxdisp, fext):
     """Chunk ``c`` of :func:`reduce_kick` (particles ``bounds[c]:bounds[c+1]``),
@@ -634,7 +707,6 @@ def _reduce_chunk(c, x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed,
     wall_hist, wall_fbuf)`` and ``law = (kn, c_e, kt, etat_ratio, mu)`` packed
     (Numba inlines a call of at most 30 arguments)."""
     wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf = walls
-    nchunk = fbuf.shape[0]
     nwall = wall_axis.shape[0]
     hbox = half_box(box, periodic)
     for q in range(nwall):
@@ -643,7 +715,7 @@ def _reduce_chunk(c, x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed,
         wall_fbuf[c, q, 2] = 0.0
     worst = 0.0
     for i in range(np.uint64(bounds[c]), np.uint64(bounds[c + 1])):  # unsigned: see ONE
-        d2 = _pass_one(i, c, nchunk, x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt,
+        d2 = _pass_one(i, c, x, v, w, f, tq, acc, fhalo, thalo, rows, invm, invi, radius, fixed, gravity, dt,
                        walls, law, hdt, frictional, kick, bad, drift, box, periodic, hbox,
                        x_build, half_skin2, fext)
         if d2 > worst:
@@ -653,11 +725,12 @@ def _reduce_chunk(c, x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed,
 
 
 @njit(**PARALLEL)
-def reduce_kick(x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt, bounds,
+def reduce_kick(x, v, w, f, tq, acc, fhalo, thalo, rows, invm, invi, radius, fixed, gravity, dt, bounds,
                 wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
                 kn, c_e, kt, etat_ratio, mu, hdt, frictional, kick, bad,
                 drift, box, periodic, x_build, half_skin2, maxdisp, fext):
-    """Sum the chunk buffers (zeroing them), add wall contacts, half kick.
+    """Sum the pair loop's forces (zeroing them; ``f``, ``tq`` and the halos of
+    :func:`pair_forces`), add wall contacts, half kick.
 
     ``hdt`` is the tangential-history increment time [s]; ``kick`` False
     skips the velocity update (initial force evaluation).  With ``drift``
@@ -679,7 +752,7 @@ def reduce_kick(x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, grav
     walls = (wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf)
     law = (kn, c_e, kt, etat_ratio, mu)
     for c in prange(bounds.shape[0] - 1):
-        _reduce_chunk(c, x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt,
+        _reduce_chunk(c, x, v, w, f, tq, acc, fhalo, thalo, rows, invm, invi, radius, fixed, gravity, dt,
                       bounds, walls, law, hdt, frictional, kick, bad,
                       drift, box, periodic, x_build, half_skin2, maxdisp, fext)
 
@@ -695,20 +768,43 @@ def _copy(src, dst):
 
 
 @njit(**SERIAL)
-def _row_chunks(start, nchunk):
-    """Split list rows into chunks of about equal pair count."""
+def _row_chunks(start, nbr, nchunk):
+    """Split list rows into chunks of about equal pair count, with their halos.
+
+    Returns ``rows`` (nchunk + 1, 3) int64 and zeroed halos ``fhalo``, ``thalo``
+    (H, 3) for :func:`pair_forces`.  Chunk ``c`` takes the list rows
+    ``rows[c, 0]:rows[c+1, 0]``; as the list is half (j > i) it writes only
+    particles from ``rows[c, 0]`` on, and from ``rows[c, 1]`` on no earlier
+    chunk writes (one past the largest particle the earlier chunks write, or
+    ``rows[c, 0]``): it adds to ``f`` directly there, and into
+    ``rows[c, 1] - rows[c, 0]`` halo rows from ``rows[c, 2]`` below.  Row
+    ``nchunk`` is (N, N, H).  ``rows[c, 1]:rows[c+1, 1]`` partition the
+    particles: only chunk ``c`` writes that range of ``f`` directly.
+    """
     n = start.shape[0] - 1
     total = start[n]
-    rows = np.empty(nchunk + 1, np.int64)
-    rows[0] = 0
+    rows = np.empty((nchunk + 1, 3), np.int64)
+    rows[0, 0] = 0
     i = 0
     for c in range(1, nchunk):
         target = (total * c) // nchunk
         while i < n and start[i] < target:
             i += 1
-        rows[c] = i
-    rows[nchunk] = n
-    return rows
+        rows[c, 0] = i
+    rows[nchunk, 0] = n
+    top = -1  # the largest particle written by the chunks so far
+    size = 0
+    for c in range(nchunk):
+        lo = max(rows[c, 0], top + 1)
+        rows[c, 1] = lo
+        rows[c, 2] = size
+        size += lo - rows[c, 0]
+        for i in range(rows[c, 0], rows[c + 1, 0]):
+            if start[i + 1] > start[i]:  # a row's neighbours are sorted, all > i
+                top = max(top, np.int64(nbr[start[i + 1] - 1]))
+    rows[nchunk, 1] = n
+    rows[nchunk, 2] = size
+    return rows, np.zeros((size, 3)), np.zeros((size, 3))
 
 
 @njit(**SERIAL)
@@ -768,8 +864,8 @@ def _step_block_for(frictional):
 
     @njit(**PARALLEL)
     def region_(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity, dt,
-                box, periodic, x_build, half_skin2, start, nbr, hist, touch, rows, fbuf,
-                tbuf, bounds, walls, law, plates, maxdisp, bad, fext, flags, counter):
+                box, periodic, x_build, half_skin2, start, nbr, hist, touch, rows, fhalo,
+                thalo, bounds, walls, law, plates, maxdisp, bad, fext, flags, counter):
         """The parallel region of :func:`step_block`."""
         kn, c_e, kt, etat_ratio, mu = law
         # the particle pass's flags as run-time values, as reduce_kick has them
@@ -791,8 +887,8 @@ def _step_block_for(frictional):
                     c = claim(counter, 0, nchunk, worker, gen)
                     if c < 0:
                         break
-                    chunk(c, x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, fbuf,
-                          tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, bad)
+                    chunk(c, x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, f, tq,
+                          fhalo, thalo, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, bad)
                     atomic_add(counter, 0, 1)
                 if not wait_until(counter, 0, end, abort):
                     break
@@ -806,7 +902,7 @@ def _step_block_for(frictional):
                     c = claim(counter, 0, nchunk, worker, gen)
                     if c < 0:
                         break
-                    _reduce_chunk(c, x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed,
+                    _reduce_chunk(c, x, v, w, f, tq, acc, fhalo, thalo, rows, invm, invi, radius, fixed,
                                   gravity, dt, bounds, walls, law, dt, smooth_or_not, kick, bad,
                                   fused, box, periodic, x_build, half_skin2, maxdisp, fext)
                     atomic_add(counter, 0, 1)
@@ -828,7 +924,7 @@ def _step_block_for(frictional):
 
     @njit(**SERIAL)
     def step_block_(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity, dt, box,
-                    periodic, x_build, half_skin2, start, nbr, hist, touch, rows, fbuf, tbuf,
+                    periodic, x_build, half_skin2, start, nbr, hist, touch, rows, fhalo, thalo,
                     bounds, walls, law, plates, maxdisp, bad, fext, frictional):
         """See :func:`step_block`."""
         nchunk = bounds.shape[0] - 1
@@ -837,7 +933,7 @@ def _step_block_for(frictional):
         counter = np.zeros(LINE * (nchunk + 3), np.int64)
         flags = (frictional, True)
         region_(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity, dt, box,
-                periodic, x_build, half_skin2, start, nbr, hist, touch, rows, fbuf, tbuf, bounds,
+                periodic, x_build, half_skin2, start, nbr, hist, touch, rows, fhalo, thalo, bounds,
                 walls, law, plates, maxdisp, bad, fext, flags, counter)
         if counter[LINE * (nchunk + 2)] != 0:
             raise RuntimeError("step_block: a worker of the parallel region did not finish its "
@@ -866,7 +962,7 @@ _STEP_BLOCK = {True: _step_block_for(True), False: _step_block_for(False)}
 
 
 def step_block(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity, dt, box,
-               periodic, x_build, half_skin2, start, nbr, hist, touch, rows, fbuf, tbuf,
+               periodic, x_build, half_skin2, start, nbr, hist, touch, rows, fhalo, thalo,
                bounds, walls, law, plates, maxdisp, bad, fext, frictional):
     """Steps ``s0`` to at most ``last`` of :func:`advance` in one parallel region.
 
@@ -909,7 +1005,7 @@ def step_block(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity
     """
     kernel = _STEP_BLOCK[bool(frictional)]
     return kernel(s0, last, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity, dt, box,
-                  periodic, x_build, half_skin2, start, nbr, hist, touch, rows, fbuf, tbuf,
+                  periodic, x_build, half_skin2, start, nbr, hist, touch, rows, fhalo, thalo,
                   bounds, walls, law, plates, maxdisp, bad, fext, frictional)
 
 
@@ -925,7 +1021,7 @@ def _advance_for(frictional, wet, blocks):
 
     @njit(**SERIAL)
     def advance_(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, dt,
-                 box, periodic, ncell, skin, x_build, start, nbr, hist, touch, rows, fbuf, tbuf,
+                 box, periodic, ncell, skin, x_build, start, nbr, hist, touch, rows, fhalo, thalo,
                  bounds, kn, c_e, kt, etat_ratio, mu, frictional,
                  wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf, plates, record, status,
                  fluid, one_region):
@@ -964,14 +1060,14 @@ def _advance_for(frictional, wet, blocks):
             code, particle = _first_bad(bad)
             if code != 0:
                 _report(status, code, step0 + s, particle)
-                return start, nbr, hist, touch, rows, s
+                return start, nbr, hist, touch, rows, fhalo, thalo, s
             worst = maxdisp.max()
             if has_rigid:
                 worst = max(worst, rigid[6] ** 2 + rigid[7] ** 2 + rigid[8] ** 2)
             if worst > half_skin2:
                 start, nbr, hist, touch = build(x, radius, fixed, box, periodic, ncell, skin,
                                                 start, nbr, hist, touch, frictional)
-                rows = _row_chunks(start, nchunk)
+                rows, fhalo, thalo = _row_chunks(start, nbr, nchunk)
                 _copy(x, x_build)
                 maxdisp[:] = 0.0
                 rigid[6:9] = 0.0
@@ -983,23 +1079,23 @@ def _advance_for(frictional, wet, blocks):
                 s0 = s
                 s, complete = step_block_(s, last, x, v, w, f, tq, acc, invm, invi, radius, fixed,
                                           gravity, dt, box, periodic, x_build, half_skin2, start,
-                                          nbr, hist, touch, rows, fbuf, tbuf, bounds, walls, law,
+                                          nbr, hist, touch, rows, fhalo, thalo, bounds, walls, law,
                                           after, maxdisp, bad, fext, frictional)
                 status[4] += s - s0 + 1
                 if not complete:
                     code, particle = _first_bad(bad)
                     _report(status, code, step0 + s, particle)
-                    return start, nbr, hist, touch, rows, s
+                    return start, nbr, hist, touch, rows, fhalo, thalo, s
                 sample = n_per_sample > 0 and (s + 1) % n_per_sample == 0
                 fused = s + 1 < nsteps and not sample
                 posted = True  # the plates are done (_after_kick)
             else:
                 pair_forces_(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows,
-                             fbuf, tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, bad)
+                             f, tq, fhalo, thalo, box, periodic, kn, c_e, kt, etat_ratio, mu, dt, bad)
                 code, particle = _first_bad(bad)
                 if code != 0:
                     _report(status, code, step0 + s, particle)
-                    return start, nbr, hist, touch, rows, s
+                    return start, nbr, hist, touch, rows, fhalo, thalo, s
                 if wet:
                     fluid_forces(x, v, radius, fixed, fparams, fcells, fext, dt, fdiag)
                     fdiag[D_TIME] += dt
@@ -1007,10 +1103,10 @@ def _advance_for(frictional, wet, blocks):
                         fluid_step(x, v, radius, fparams, fcells, gravity, fdiag, status)
                         if status[0] != 0:
                             status[1] = step0 + s
-                            return start, nbr, hist, touch, rows, s
+                            return start, nbr, hist, touch, rows, fhalo, thalo, s
                 sample = n_per_sample > 0 and (s + 1) % n_per_sample == 0
                 fused = s + 1 < nsteps and not sample
-                reduce_kick(x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, gravity, dt,
+                reduce_kick(x, v, w, f, tq, acc, fhalo, thalo, rows, invm, invi, radius, fixed, gravity, dt,
                             bounds, wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
                             kn, c_e, kt, etat_ratio, mu, dt, frictional, kick, bad,
                             fused, box, periodic, x_build, half_skin2, maxdisp, fext)
@@ -1041,9 +1137,9 @@ def _advance_for(frictional, wet, blocks):
                 code, particle = _first_bad(bad)
                 if code != 0:
                     _report(status, code, step0 + s, particle)
-                    return start, nbr, hist, touch, rows, s + 1
+                    return start, nbr, hist, touch, rows, fhalo, thalo, s + 1
             s += 1
-        return start, nbr, hist, touch, rows, nsteps
+        return start, nbr, hist, touch, rows, fhalo, thalo, nsteps
 
     return advance_
 
@@ -1067,14 +1163,14 @@ def advance_kernel(frictional, wet, one_region):
 
 
 def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, dt,
-            box, periodic, ncell, skin, x_build, start, nbr, hist, touch, rows, fbuf, tbuf,
+            box, periodic, ncell, skin, x_build, start, nbr, hist, touch, rows, fhalo, thalo,
             bounds, kn, c_e, kt, etat_ratio, mu, frictional,
             wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf, plates, record, status,
             fluid, one_region):
     """Advance the system by ``nsteps`` velocity-Verlet steps.
 
-    Arrays are updated in place; the (possibly rebuilt) neighbour list is
-    returned.  ``status`` (int64, 5) receives ``[code, step, particle,
+    Arrays are updated in place; the (possibly rebuilt) neighbour list, with
+    its chunk layout and halos (:func:`_row_chunks`), is returned.  ``status`` (int64, 5) receives ``[code, step, particle,
     rebuilds, steps run by step_block]`` (the last two added to): code 0
     when all steps ran, else a :data:`STATUS` code with the absolute step
     index and the particle.  After such a stop ``f`` and
@@ -1107,11 +1203,11 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
 
     Returns
     -------
-    start, nbr, hist, touch, rows, steps_done
+    start, nbr, hist, touch, rows, fhalo, thalo, steps_done
     """
     kernel = advance_kernel(frictional, fluid[2].shape[0] > 0, one_region)
     return kernel(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, dt,
-                  box, periodic, ncell, skin, x_build, start, nbr, hist, touch, rows, fbuf, tbuf,
+                  box, periodic, ncell, skin, x_build, start, nbr, hist, touch, rows, fhalo, thalo,
                   bounds, kn, c_e, kt, etat_ratio, mu, frictional,
                   wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf, plates, record, status,
                   fluid, one_region)
@@ -1124,22 +1220,22 @@ def _evaluate_forces_for(frictional):
 
     @njit(**SERIAL)
     def evaluate_forces_(x, v, w, f, tq, invm, invi, radius, fixed, gravity, box, periodic,
-                         start, nbr, hist, touch, rows, fbuf, tbuf, bounds, kn, c_e, kt,
+                         start, nbr, hist, touch, rows, fhalo, thalo, bounds, kn, c_e, kt,
                          etat_ratio, mu, frictional, wall_axis, wall_pos, wall_sign, wall_hist,
                          wall_fbuf, status):
         """See :func:`evaluate_forces`."""
         nchunk = bounds.shape[0] - 1
         bad = np.zeros((nchunk, 2), np.int64)
         acc = np.zeros((x.shape[0], 6))  # dt = 0: the prediction is not used
-        # fbuf[0] and tbuf[0] may be f and tq, holding the last forces (see pair_forces)
+        # f and tq hold the last forces (see pair_forces); the halos are zero
         for i in range(x.shape[0]):
             for a in range(3):
-                fbuf[0, i, a] = 0.0
-                tbuf[0, i, a] = 0.0
-        pair_forces_(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, fbuf,
-                     tbuf, box, periodic, kn, c_e, kt, etat_ratio, mu, 0.0, bad)
+                f[i, a] = 0.0
+                tq[i, a] = 0.0
+        pair_forces_(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, f, tq,
+                     fhalo, thalo, box, periodic, kn, c_e, kt, etat_ratio, mu, 0.0, bad)
         # kick and drift as run-time bools: the compiled reduce_kick of the steps
-        reduce_kick(x, v, w, f, tq, acc, fbuf, tbuf, invm, invi, radius, fixed, gravity, 0.0,
+        reduce_kick(x, v, w, f, tq, acc, fhalo, thalo, rows, invm, invi, radius, fixed, gravity, 0.0,
                     bounds, wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
                     kn, c_e, kt, etat_ratio, mu, 0.0, frictional, np.bool_(False), bad,
                     np.bool_(False), box, periodic, x, 0.0, np.zeros(nchunk), np.zeros((0, 3)))
@@ -1155,7 +1251,7 @@ _EVALUATE_FORCES = {True: _evaluate_forces_for(True), False: _evaluate_forces_fo
 
 
 def evaluate_forces(x, v, w, f, tq, invm, invi, radius, fixed, gravity, box, periodic,
-                    start, nbr, hist, touch, rows, fbuf, tbuf, bounds, kn, c_e, kt, etat_ratio,
+                    start, nbr, hist, touch, rows, fhalo, thalo, bounds, kn, c_e, kt, etat_ratio,
                     mu, frictional, wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
                     status):
     """Forces and torques at the current state, without moving or advancing history.
@@ -1165,7 +1261,7 @@ def evaluate_forces(x, v, w, f, tq, invm, invi, radius, fixed, gravity, box, per
     kernel is chosen by ``frictional`` (``_EVALUATE_FORCES``)."""
     _EVALUATE_FORCES[bool(frictional)](
         x, v, w, f, tq, invm, invi, radius, fixed, gravity, box, periodic, start, nbr, hist,
-        touch, rows, fbuf, tbuf, bounds, kn, c_e, kt, etat_ratio, mu, frictional, wall_axis,
+        touch, rows, fhalo, thalo, bounds, kn, c_e, kt, etat_ratio, mu, frictional, wall_axis,
         wall_pos, wall_sign, wall_hist, wall_fbuf, status)
 
 

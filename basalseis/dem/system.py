@@ -836,28 +836,11 @@ class System:
         n = self.n_particles
         self._ncell = cells_for(self.box, self._cutoff())
         self._bounds = bounds
-        self._rows = engine._row_chunks(self._start, nchunk)
-        self._force_buffers(nchunk, keep=True)
+        self._rows, self._fhalo, self._thalo = engine._row_chunks(self._start, self._nbr, nchunk)
         self._wall_fbuf = np.zeros((nchunk, len(self._wall_axis), 3))
         self._on_plate = np.zeros(n, np.bool_)
         self._on_plate[self._plate_idx] = True
         self._dirty = False
-
-    def _force_buffers(self, nchunk, keep):
-        """The pair loop's per-chunk force and torque buffers, (nchunk, N, 3) each.
-
-        ``f`` and ``tq`` are views of the first chunk's (``engine.pair_forces``
-        says how the kernels keep that consistent), which saves 48 B per
-        particle; ``keep`` copies the current forces and torques into them.
-        """
-        n = self.n_particles
-        fbuf = np.zeros((nchunk, n, 3))
-        tbuf = np.zeros((nchunk, n, 3))
-        if keep:
-            fbuf[0] = self._f
-            tbuf[0] = self._tq
-        self._fbuf, self._tbuf = fbuf, tbuf
-        self._f, self._tq = fbuf[0], tbuf[0]
 
     def _overlapping_pairs(self):
         """Which listed pairs overlap at the current positions (bool, one per pair).
@@ -999,9 +982,10 @@ class System:
         if self._hist.shape[0]:
             self._hist[~self._touch] = 0.0
         self._bounds = bounds
-        self._rows = engine._row_chunks(self._start, nchunk)
+        # the pair loop's chunks and their halos (engine.pair_forces): f and tq take
+        # each chunk's forces where no earlier chunk writes, the halos the rest
+        self._rows, self._fhalo, self._thalo = engine._row_chunks(self._start, self._nbr, nchunk)
         n = self.n_particles
-        self._force_buffers(nchunk, keep=False)
         nw = len(self._wall_axis)
         self._wall_fbuf = np.zeros((nchunk, nw, 3))
         status = np.zeros(4, np.int64)
@@ -1030,7 +1014,7 @@ class System:
         engine.evaluate_forces(
             self._x, self._v, self._w, self._f, self._tq, self._invm, self._invi, self._radius,
             self._fixed, self._gravity, self.box, self.periodic, self._start, self._nbr,
-            self._hist, self._touch, self._rows, self._fbuf, self._tbuf, self._bounds, mat.kn,
+            self._hist, self._touch, self._rows, self._fhalo, self._thalo, self._bounds, mat.kn,
             mat.damping_factor, mat.kt, mat.etat_ratio, mat.friction, mat.frictional,
             self._wall_axis, self._wall_pos, self._wall_sign, self._wall_hist, self._wall_fbuf,
             status)
@@ -1147,11 +1131,12 @@ class System:
         return (self._fluid_params, self._fluid_cells, self._fext, self._fluid_diag)
 
     def _call_advance(self, steps, record, plates, mat, status, dt):
-        self._start, self._nbr, self._hist, self._touch, self._rows, done = engine.advance(
+        (self._start, self._nbr, self._hist, self._touch, self._rows, self._fhalo, self._thalo,
+         done) = engine.advance(
             int(steps), self.step, self._x, self._v, self._w, self._f, self._tq, self._invm,
             self._invi, self._radius, self._fixed, self._gravity, dt, self.box, self.periodic,
             self._ncell, self.skin, self._x_build, self._start, self._nbr, self._hist,
-            self._touch, self._rows, self._fbuf, self._tbuf, self._bounds, mat.kn,
+            self._touch, self._rows, self._fhalo, self._thalo, self._bounds, mat.kn,
             mat.damping_factor, mat.kt, mat.etat_ratio, mat.friction, mat.frictional,
             self._wall_axis,
             self._wall_pos, self._wall_sign, self._wall_hist, self._wall_fbuf, plates, record,
