@@ -100,7 +100,9 @@ def analyse(path, segment, blocks):
     mean_tile = tiles.mean()
     row = {"run": path.stem, "size": size, "height": float(ds.attrs["height"]), "seed": int(ds.attrs["seed"]),
            "I": inertial,
-           "V": float(ds.attrs["wall_velocity"]), "tiles": nx, "d": d, "coh": coh, "model": model}
+           # a chute has no wall velocity: its angle names it (scenes/sweeps/chute_coherence.toml)
+           "V": float(ds.attrs.get("wall_velocity", np.nan)), "angle": float(ds.attrs.get("angle", np.nan)),
+           "tiles": nx, "d": d, "coh": coh, "model": model}
     # 1. coherence and A_c in bands
     field = upscale.footprint_psd(coh, FIELD_AREA, model=model, lid=False)
     bands = []
