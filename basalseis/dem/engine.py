@@ -95,6 +95,17 @@ def _wrap(xa, length, periodic):
 
 
 @njit(**KERNEL)
+def _clear_row(i, f, tq):
+    """Zero particle ``i``'s force and torque."""
+    f[i, 0] = 0.0
+    f[i, 1] = 0.0
+    f[i, 2] = 0.0
+    tq[i, 0] = 0.0
+    tq[i, 1] = 0.0
+    tq[i, 2] = 0.0
+
+
+@njit(**KERNEL)
 def _kick_drift_one(i, c, x, v, w, f, tq, invm, invi, gravity, dt, box, periodic, hbox,
                     x_build, half_skin2, bad, fext):
     """Half kick and drift of free particle ``i``; returns its squared
@@ -121,14 +132,8 @@ def _kick_drift_one(i, c, x, v, w, f, tq, invm, invi, gravity, dt, box, periodic
     w0 = w[i, 0] + hi * tq[i, 0]
     w1 = w[i, 1] + hi * tq[i, 1]
     w2 = w[i, 2] + hi * tq[i, 2]
-    # f and tq are the first chunk's force buffers (see pair_forces): clear them
-    # for the pair loop that follows
-    f[i, 0] = 0.0
-    f[i, 1] = 0.0
-    f[i, 2] = 0.0
-    tq[i, 0] = 0.0
-    tq[i, 1] = 0.0
-    tq[i, 2] = 0.0
+    # the pair loop that follows adds its forces to f and tq (see pair_forces)
+    _clear_row(i, f, tq)
     return _drift_one(i, c, x, v, w, v0, v1, v2, w0, w1, w2, dt, box, periodic, hbox,
                       x_build, half_skin2, bad)
 
@@ -365,12 +370,7 @@ def _pair_chunk_for(frictional):
         # chunk alone writes directly, rows[c, 1]:rows[c+1, 1] (see _row_chunks)
         for i in range(lo, np.uint64(rows[c + 1, 1])):
             if invm[i] == 0.0:
-                f[i, 0] = 0.0
-                f[i, 1] = 0.0
-                f[i, 2] = 0.0
-                tq[i, 0] = 0.0
-                tq[i, 1] = 0.0
-                tq[i, 2] = 0.0
+                _clear_row(i, f, tq)
         hit, sep = _row_scratch(start, rows[c, 0], rows[c + 1, 0])
         for i in range(np.uint64(rows[c, 0]), np.uint64(rows[c + 1, 0])):
             if start[i] != start[i + ONE]:
@@ -536,6 +536,33 @@ def accelerations(f, tq, invm, invi, radius, gravity, acc):
 
 
 @njit(**KERNEL)
+def _take(i, direct, halo, rows):
+    """Particle ``i``'s (unsigned) sum over ``direct[i]`` and then the halo rows of the
+    chunks of ``rows`` that hold it, in chunk order, zeroing them (see
+    :func:`pair_forces`): the order of the per-chunk buffers' sum, so the same bits."""
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    s0 += direct[i, 0]
+    s1 += direct[i, 1]
+    s2 += direct[i, 2]
+    direct[i, 0] = 0.0
+    direct[i, 1] = 0.0
+    direct[i, 2] = 0.0
+    for t in range(1, rows.shape[0] - 1):
+        base = np.uint64(rows[t, 0])
+        if base <= i < np.uint64(rows[t, 1]):
+            r = np.uint64(rows[t, 2]) + (i - base)
+            s0 += halo[r, 0]
+            s1 += halo[r, 1]
+            s2 += halo[r, 2]
+            halo[r, 0] = 0.0
+            halo[r, 1] = 0.0
+            halo[r, 2] = 0.0
+    return s0, s1, s2
+
+
+@njit(**KERNEL)
 def _pass_one(i, c, x, v, w, f, tq, acc, fhalo, thalo, rows, invm, invi, radius, fixed, gravity, dt, walls, law,
               hdt, frictional, kick, bad, drift, box, periodic, hbox, x_build, half_skin2, fext):
     """Particle ``i`` (unsigned, see :data:`ONE`) of :func:`reduce_kick`, whose
@@ -554,46 +581,12 @@ def _pass_one(i, c, x, v, w, f, tq, acc, fhalo, thalo, rows, invm, invi, radius,
     nwall = wall_axis.shape[0]
     half = 0.5 * dt
     d2 = 0.0
-    fx = 0.0
-    fy = 0.0
-    fz = 0.0
     tx = 0.0
     ty = 0.0
     tz = 0.0
-    nchunk = rows.shape[0] - 1
-    fx += f[i, 0]
-    fy += f[i, 1]
-    fz += f[i, 2]
-    f[i, 0] = 0.0
-    f[i, 1] = 0.0
-    f[i, 2] = 0.0
-    for t in range(1, nchunk):
-        base = np.uint64(rows[t, 0])
-        if base <= i < np.uint64(rows[t, 1]):
-            r = np.uint64(rows[t, 2]) + (i - base)
-            fx += fhalo[r, 0]
-            fy += fhalo[r, 1]
-            fz += fhalo[r, 2]
-            fhalo[r, 0] = 0.0
-            fhalo[r, 1] = 0.0
-            fhalo[r, 2] = 0.0
+    fx, fy, fz = _take(i, f, fhalo, rows)
     if frictional:
-        tx += tq[i, 0]
-        ty += tq[i, 1]
-        tz += tq[i, 2]
-        tq[i, 0] = 0.0
-        tq[i, 1] = 0.0
-        tq[i, 2] = 0.0
-        for t in range(1, nchunk):
-            base = np.uint64(rows[t, 0])
-            if base <= i < np.uint64(rows[t, 1]):
-                r = np.uint64(rows[t, 2]) + (i - base)
-                tx += thalo[r, 0]
-                ty += thalo[r, 1]
-                tz += thalo[r, 2]
-                thalo[r, 0] = 0.0
-                thalo[r, 1] = 0.0
-                thalo[r, 2] = 0.0
+        tx, ty, tz = _take(i, tq, thalo, rows)
     if not fixed[i]:
         ri = radius[i]
         for q in range(nwall):
