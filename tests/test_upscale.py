@@ -580,6 +580,41 @@ def test_scale_psd_coherence_method():
         upscale.scale_psd(power, ds.attrs["plate_area"], ds.attrs["plate_area"], method="coherence", coherence=coh)
 
 
+def test_footprint_psd_and_scale_psd_from_the_model_alone():
+    """What a regime-table row can store, fit_coherence's parameters and band-mean tile PSD,
+    gives the footprint's PSD per band: the same closed-form sum (Eq. in footprint_psd) as
+    the full coherence without its measured residuals, so equal to round-off at every
+    frequency of each band, open or periodic, with or without the lid."""
+    n = 2**14
+    rng = np.random.default_rng(38)
+    tiles = 3.0 + correlated_tiles(n, 4, 4, exponential_correlation(4, 4, 0.9, 0.6), rng)
+    ds = tile_run(tiles)
+    coh = upscale.tile_coherence(ds, segment_duration=0.128)
+    model = upscale.fit_coherence(coh)
+    a0 = ds.attrs["plate_area"]
+    for area, lid, periodic in ((40 * a0, False, False), (40 * a0, True, False), (a0, True, True)):
+        alone = upscale.footprint_psd(model, area, lid=lid, periodic=periodic)
+        full = upscale.footprint_psd(coh, area, model=model, lid=lid, periodic=periodic, measured=False)
+        assert alone.attrs["measured"] == 0 and alone.sizes["frequency"] == model.sizes["frequency"]
+        band = upscale._band_index(model, coh["frequency"].values)
+        np.testing.assert_allclose(full["correlation_area"].values,
+                                   alone["correlation_area"].values[band], rtol=1e-12)
+    with pytest.raises(ValueError, match="measured"):
+        upscale.footprint_psd(model, 40 * a0, measured=True)
+    with pytest.raises(ValueError, match="once"):
+        upscale.footprint_psd(model, 40 * a0, model=model)
+    # scale_psd with the model alone: each frequency takes its band's gain, field over plate
+    f, p = spectra.psd(ds, method="welch", segment_duration=0.128)
+    power = xr.DataArray(p, dims="frequency", coords={"frequency": f}, attrs={"inertial_number": 0.5})
+    with pytest.warns(upscale.CoherenceExtrapolationWarning):
+        scaled = upscale.scale_psd(power, a0, 40 * a0, method="coherence", model=model)
+    gain = (upscale.footprint_psd(model, 40 * a0)["power"].values
+            / upscale.footprint_psd(model, a0, lid=True, periodic=True)["power"].values)
+    np.testing.assert_allclose(scaled.values[1:], p[1:] * gain[upscale._band_index(model, f[1:])], rtol=1e-12)
+    # no plate-wide part in this field: the gain is about the area ratio (cf. the test above)
+    assert np.median(gain) == pytest.approx(40.0, rel=0.15)
+
+
 COH = upscale.tile_coherence(tile_run(np.random.default_rng(37).normal(size=(512, 4, 4))))
 
 

@@ -219,7 +219,10 @@ def scale_psd(power, plate_area, footprint_area, *, inertial_number=None, method
     coherence : xarray.Dataset, optional
         :func:`tile_coherence` of the run the PSD is from (``"coherence"`` only).
     model : xarray.Dataset, optional
-        :func:`fit_coherence` of it; default fitted here.
+        :func:`fit_coherence` of it; default fitted here. Given without
+        ``coherence``, the model alone sets the gain, one per band (each
+        frequency takes its band's; no measured residuals), as a regime-table
+        row that stores the model would.
 
     Returns
     -------
@@ -1112,7 +1115,9 @@ def fit_coherence(coherence, *, bins_per_decade=2, fmin=None, fmax=None, isotrop
 def _band_index(model, f):
     """Index of the band of :func:`fit_coherence` nearest (in log f) to each frequency ``f`` (Hz)."""
     centre = np.log(model["frequency"].values)
-    return np.argmin(np.abs(np.log(f)[:, None] - centre[None, :]), axis=1)
+    with np.errstate(divide="ignore"):  # f = 0 (a periodogram's first bin) takes the lowest band
+        logf = np.log(np.asarray(f, dtype=np.float64))
+    return np.argmin(np.abs(logf[:, None] - centre[None, :]), axis=1)
 
 
 def _footprint_tiles(footprint_area, aspect, px, pz):
@@ -1143,7 +1148,7 @@ def _periodic_total(fx, fz, c, a, lx, lz, residual):
     return mx * mz * total
 
 
-def footprint_psd(coherence, footprint_area, *, method="coherence", model=None, lid=False, measured=True,
+def footprint_psd(coherence, footprint_area, *, method="coherence", model=None, lid=False, measured=None,
                   aspect=1.0, periodic=False):
     r"""PSD of the basal force on a footprint of area A: the sum of the tile cross-spectra over its pairs.
 
@@ -1170,7 +1175,11 @@ def footprint_psd(coherence, footprint_area, *, method="coherence", model=None, 
     Parameters
     ----------
     coherence : xarray.Dataset
-        Result of :func:`tile_coherence` (its tile PSD and measured rho).
+        Result of :func:`tile_coherence` (its tile PSD and measured rho), or
+        of :func:`fit_coherence` alone (the model's parameters and band-mean
+        tile PSD, what a regime-table row can store): then the result is per
+        band (its ``frequency`` the band centres) and from the model only
+        (``measured`` False).
     footprint_area : float
         Footprint area A (m^2), > 0.
     method : {"coherence", "uncorrelated"}
@@ -1189,8 +1198,10 @@ def footprint_psd(coherence, footprint_area, *, method="coherence", model=None, 
         plate is reproduced exactly), as their band mean without it (the
         lid's c varies within a band, and its frequency structure must not
         leak into the field).
-    measured : bool
-        Add R, the measured coherence where measured (default True).
+    measured : bool, optional
+        Add R, the measured coherence where measured (default True for a
+        :func:`tile_coherence` Dataset; a :func:`fit_coherence` one has none:
+        False, and True is an error).
     aspect : float
         L_x / L_z of the footprint (> 0); default 1 (square).
     periodic : bool
@@ -1224,8 +1235,17 @@ def footprint_psd(coherence, footprint_area, *, method="coherence", model=None, 
     .. [2] Vanmarcke, E. (2010). *Random Fields: Analysis and Synthesis*,
        2nd ed., World Scientific, ch. 5 (variance function of local averages).
     """
-    if not isinstance(coherence, xr.Dataset) or "coherence" not in coherence.data_vars:
-        raise TypeError("coherence must be the Dataset of upscale.tile_coherence")
+    from_model = isinstance(coherence, xr.Dataset) and "bed_coherence" in coherence.data_vars
+    if not from_model and (not isinstance(coherence, xr.Dataset) or "coherence" not in coherence.data_vars):
+        raise TypeError("coherence must be the Dataset of upscale.tile_coherence or of upscale.fit_coherence")
+    if from_model:
+        if measured:
+            raise ValueError("measured: a fit_coherence Dataset holds no measured coherence; use measured=False")
+        if model is not None:
+            raise ValueError("model: coherence is already a fit_coherence Dataset; give the model once")
+        model, measured = coherence, False
+    elif measured is None:
+        measured = True
     if method not in ("coherence", "uncorrelated"):
         raise ValueError(f"method must be 'coherence' or 'uncorrelated'; got {method!r}")
     for name, flag in (("lid", lid), ("measured", measured)):
@@ -1256,11 +1276,14 @@ def footprint_psd(coherence, footprint_area, *, method="coherence", model=None, 
         a = model["bed_coherence"].values[band]
         lx = model["correlation_length_x"].values[band] / px  # in tiles
         lz = model["correlation_length_z"].values[band] / pz
-        rho = coherence["coherence"].values
-        sx, sz = np.meshgrid(np.arange(rho.shape[0]), np.arange(rho.shape[1]), indexing="ij")
-        fitted = _model_rho(sx[..., None], sz[..., None], c, a, lx, lz, nx, nz, cell_periodic)
-        residual = np.nan_to_num(rho - fitted)
-        residual[0, 0] = 0.0
+        if from_model:
+            residual = np.zeros((1, 1, f.size))  # the model alone: no measured separations
+        else:
+            rho = coherence["coherence"].values
+            sx, sz = np.meshgrid(np.arange(rho.shape[0]), np.arange(rho.shape[1]), indexing="ij")
+            fitted = _model_rho(sx[..., None], sz[..., None], c, a, lx, lz, nx, nz, cell_periodic)
+            residual = np.nan_to_num(rho - fitted)
+            residual[0, 0] = 0.0
         if not measured:
             residual[:] = 0.0
         elif not lid:
@@ -1273,7 +1296,8 @@ def footprint_psd(coherence, footprint_area, *, method="coherence", model=None, 
             total = n + a * (_line_sum(fx, np.exp(-1.0 / lx)) * _line_sum(fz, np.exp(-1.0 / lz)) - n)
             if lid:
                 total = total + c * (n * n - n)
-            for i, j in zip(*np.nonzero(coherence["n_pairs"].values)):
+            measured_pairs = () if from_model else zip(*np.nonzero(coherence["n_pairs"].values))
+            for i, j in measured_pairs:
                 if (i, j) == (0, 0) or i >= fx or j >= fz:
                     continue
                 total = total + (fx - i) * (fz - j) * (2 if i else 1) * (2 if j else 1) * residual[i, j]
@@ -1318,19 +1342,27 @@ def _scale_psd_coherence(power, a0, ap, inertial_number, coherence, model):
     """scale_psd(method="coherence"): P times S_A(field) / S_plate(lid), see :func:`scale_psd`."""
     if not isinstance(power, xr.DataArray) or "frequency" not in power.coords:
         raise TypeError("power must be a DataArray with a 'frequency' coordinate (Hz) for method='coherence'")
-    if not isinstance(coherence, xr.Dataset) or "coherence" not in coherence.data_vars:
-        raise TypeError("coherence must be the Dataset of upscale.tile_coherence for method='coherence'")
-    if model is None:
-        model = fit_coherence(coherence)
-    whole = bool(coherence.attrs["periodic"])
-    footprint = footprint_psd(coherence, ap, model=model, lid=False)
-    plate = footprint_psd(coherence, a0, model=model, lid=True, periodic=whole)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        gain = footprint["power"].values / plate["power"].values
-    f = coherence["frequency"].values
     target = np.asarray(power["frequency"].values, dtype=np.float64)
-    out = power * xr.DataArray(np.interp(target, f, gain), dims=power["frequency"].dims,
-                               coords={"frequency": power["frequency"]})
+    if coherence is None and isinstance(model, xr.Dataset) and "bed_coherence" in model.data_vars:
+        # the model alone (a table row's): one gain per band, each frequency takes its band's
+        whole = bool(model.attrs["periodic"])
+        footprint = footprint_psd(model, ap, lid=False)
+        plate = footprint_psd(model, a0, lid=True, periodic=whole)
+        gain = footprint["power"].values / plate["power"].values
+        values = gain[_band_index(model, target)]
+    else:
+        if not isinstance(coherence, xr.Dataset) or "coherence" not in coherence.data_vars:
+            raise TypeError("coherence must be the Dataset of upscale.tile_coherence for method='coherence' "
+                            "(or give model=, a fit_coherence Dataset, alone)")
+        if model is None:
+            model = fit_coherence(coherence)
+        whole = bool(coherence.attrs["periodic"])
+        footprint = footprint_psd(coherence, ap, model=model, lid=False)
+        plate = footprint_psd(coherence, a0, model=model, lid=True, periodic=whole)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            gain = footprint["power"].values / plate["power"].values
+        values = np.interp(target, coherence["frequency"].values, gain)
+    out = power * xr.DataArray(values, dims=power["frequency"].dims, coords={"frequency": power["frequency"]})
     if inertial_number is None:
         inertial_number = power.attrs.get("inertial_number")
     extrapolation = float(footprint.attrs["extrapolation"])
