@@ -290,8 +290,12 @@ def test_an_old_sweep_file_reads_with_a_warning(tmp_path):
 
 
 def test_the_shipped_files_use_the_new_key():
-    """Every shipped scene and sweep file but the cell-size study's two (read by a campaign's pinned clone)."""
-    kept = {ROOT / "scenes/sweeps/cell_size.toml", ROOT / "scenes/cell_size_base.toml"}
+    """Every shipped scene and sweep file but the campaign's (issue #23: read by its pinned clone,
+    whose engine knows only the old key): the cell-size study's two, the table rebuild's and the
+    chute coherence's sweeps."""
+    kept = {ROOT / "scenes/sweeps/cell_size.toml", ROOT / "scenes/cell_size_base.toml",
+            ROOT / "scenes/sweeps/chute_coherence.toml",
+            *(ROOT / "scenes/sweeps").glob("regime_table_16x20_*.toml")}
     for path in sorted((ROOT / "scenes").rglob("*.toml")):
         if path not in kept:
             assert "sample_rate" not in path.read_text(), path
