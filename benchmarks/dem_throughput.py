@@ -28,7 +28,11 @@ What is measured
   /proc/self/clear_refs``) and the current VmRSS recorded; after the runs,
   (VmHWM - that baseline) / N is reported in bytes per particle.  It thus
   counts everything ``System`` allocates (state, per-thread force buffers,
-  neighbour list and history, temporaries of rebuilds), not the input arrays.
+  neighbour list and history, temporaries of rebuilds) and the bed's input
+  copies made for ``add_particles``, not the input arrays themselves nor the
+  copies this script makes for its sanity table (positions and kinetic energy
+  between the warm-up and the timed runs: the peak is read before them, and the
+  counter reset after them and after ``malloc_trim`` gave their freed pages back).
   If the reset is not permitted the baseline is VmHWM after loading (then a
   compilation peak may hide part of the run's memory; ``mem_hwm_reset`` in
   the JSON says which).
@@ -197,6 +201,18 @@ def default_steps(n):
 # ----------------------------------------------------------------------------
 # worker: time basalseis on one bed with the current NUMBA_NUM_THREADS
 # ----------------------------------------------------------------------------
+def _release_freed_heap():
+    """Give the pages freed so far back to the system (glibc ``malloc_trim``), so that
+    this script's own temporaries do not stay in the resident size it reports;
+    nothing where glibc is absent."""
+    try:
+        import ctypes
+
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):
+        pass
+
+
 def worker_basalseis(bed_path, steps, warmup, repeat, two_regions=False):
     import numpy as np
 
@@ -247,7 +263,14 @@ def worker_basalseis(bed_path, steps, warmup, repeat, two_regions=False):
     t0 = time.perf_counter()
     sim.run(steps=warmup)
     warm_s = time.perf_counter() - t0
+    # the sanity state's copies (positions, kinetic energy) are this script's, not
+    # the run's: the peak is read before them, and reset again after them
+    hwm_setup_kb = _status_kb("VmHWM")
     start_state = state()
+    _release_freed_heap()
+    if hwm_reset:
+        with open("/proc/self/clear_refs", "w") as fh:
+            fh.write("5")
     runs = []
     for _ in range(repeat):
         r0 = sim.rebuilds
@@ -262,9 +285,9 @@ def worker_basalseis(bed_path, steps, warmup, repeat, two_regions=False):
             steal=_steal(jiffies0, _stat_jiffies()),
             stall=None if psi0 is None else (psi1 - psi0) * 1e-6 / wall,
             rebuilds=sim.rebuilds - r0))
-    end_state = state()
-    hwm_kb = _status_kb("VmHWM")
+    hwm_kb = max(hwm_setup_kb, _status_kb("VmHWM"))
     rss_kb = _status_kb("VmRSS")
+    end_state = state()
     best = max(runs, key=lambda r: r["psteps_per_s"])
     return dict(
         code="basalseis", n=n, n_free=n_free, threads=numba.get_num_threads(),

@@ -439,3 +439,40 @@ def test_the_pair_loop_writes_forces_directly_but_for_a_small_halo():
                 assert 0 < cell._rows[-1, 2] < 0.15 * cell.n_particles
     finally:
         numba.set_num_threads(before)
+
+
+def test_adding_particles_keeps_the_inputs_and_allocates_each_array_once():
+    """``add_particles`` leaves the caller's arrays alone (a fixed grain's velocity is
+    zeroed in the system's copy, not in the input) and builds a bed without copies
+    of its inputs.  The peak that tracemalloc sees during the call (NumPy's and
+    Numba's arrays) is the system's own particle arrays (145 B per particle) plus
+    the overlap check's contact list (measured 44 B, 0.3x): within 1.5x.  Copying
+    each input and concatenating temporaries, as before, measured 1.97x."""
+    import tracemalloc
+
+    mat = Material(D, 1050.0, friction=0.5)
+    L = 20 * D
+    sim = System(box=(L, L, L), periodic=(True, False, True), gravity=(0, -9.81, 0), material=mat)
+    x = loose_lattice([0, 0, 0], [L, L, L], D, spacing=1.25, jitter=0.2, seed=3)
+    n = len(x)
+    assert n > 3000
+    rng = np.random.default_rng(3)
+    v, w = rng.normal(0, 0.1, x.shape), rng.normal(0, 10.0, x.shape)
+    fixed = x[:, 1] < 2 * D
+    inputs = [a.copy() for a in (x, v, w, fixed)]
+    sim.add_particles(x[:10], R)  # rows already there: the arrays grow
+    tracemalloc.start()
+    try:
+        sim.add_particles(x[10:], R, velocity=v[10:], omega=w[10:], fixed=fixed[10:])
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    for a, b in zip((x, v, w, fixed), inputs):
+        np.testing.assert_array_equal(a, b)
+    own = sum(getattr(sim, name).nbytes for name in
+              ("_x", "_v", "_w", "_f", "_tq", "_radius", "_fixed", "_invm", "_invi"))
+    assert peak <= 1.5 * own, (peak, own)
+    np.testing.assert_array_equal(sim.velocities[10:][fixed[10:]], 0.0)
+    np.testing.assert_array_equal(sim.velocities[10:][~fixed[10:]], v[10:][~fixed[10:]])
+    m = mat.density * 4.0 / 3.0 * np.pi * np.full(n - 10, R) ** 3  # as NumPy rounds it
+    np.testing.assert_array_equal(sim._invm[10:], np.where(fixed[10:], 0.0, 1.0 / m))

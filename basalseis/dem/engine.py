@@ -1013,7 +1013,7 @@ def _advance_for(frictional, wet, blocks):
     pair_forces_ = _PAIR_FORCES[frictional]
 
     @njit(**SERIAL)
-    def advance_(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, dt,
+    def advance_(nsteps, step0, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity, dt,
                  box, periodic, ncell, skin, x_build, start, nbr, hist, touch, rows, fhalo, thalo,
                  bounds, kn, c_e, kt, etat_ratio, mu, frictional,
                  wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf, plates, record, status,
@@ -1029,7 +1029,6 @@ def _advance_for(frictional, wet, blocks):
         maxdisp = np.zeros(nchunk)
         bad = np.zeros((nchunk, 2), np.int64)
         half_skin2 = 0.25 * skin * skin
-        acc = np.empty((x.shape[0], 6))
         accelerations(f, tq, invm, invi, radius, gravity, acc)
         status[0] = 0
         walls = (wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf)
@@ -1155,7 +1154,7 @@ def advance_kernel(frictional, wet, one_region):
     return _ADVANCE[(bool(frictional), wet, bool(one_region) and not wet)]
 
 
-def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, dt,
+def advance(nsteps, step0, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity, dt,
             box, periodic, ncell, skin, x_build, start, nbr, hist, touch, rows, fhalo, thalo,
             bounds, kn, c_e, kt, etat_ratio, mu, frictional,
             wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf, plates, record, status,
@@ -1163,7 +1162,10 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
     """Advance the system by ``nsteps`` velocity-Verlet steps.
 
     Arrays are updated in place; the (possibly rebuilt) neighbour list, with
-    its chunk layout and halos (:func:`_row_chunks`), is returned.  ``status`` (int64, 5) receives ``[code, step, particle,
+    its chunk layout and halos (:func:`_row_chunks`), is returned.  ``acc``
+    (N, 6) is the caller's scratch for the accelerations the dashpots predict
+    with (:func:`accelerations`, filled from ``f`` and ``tq`` first): owned by
+    the caller, so a run allocates no array of the particles' size.  ``status`` (int64, 5) receives ``[code, step, particle,
     rebuilds, steps run by step_block]`` (the last two added to): code 0
     when all steps ran, else a :data:`STATUS` code with the absolute step
     index and the particle.  After such a stop ``f`` and
@@ -1199,7 +1201,7 @@ def advance(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, d
     start, nbr, hist, touch, rows, fhalo, thalo, steps_done
     """
     kernel = advance_kernel(frictional, fluid[2].shape[0] > 0, one_region)
-    return kernel(nsteps, step0, x, v, w, f, tq, invm, invi, radius, fixed, gravity, dt,
+    return kernel(nsteps, step0, x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity, dt,
                   box, periodic, ncell, skin, x_build, start, nbr, hist, touch, rows, fhalo, thalo,
                   bounds, kn, c_e, kt, etat_ratio, mu, frictional,
                   wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf, plates, record, status,
@@ -1212,19 +1214,22 @@ def _evaluate_forces_for(frictional):
     pair_forces_ = _PAIR_FORCES[frictional]
 
     @njit(**SERIAL)
-    def evaluate_forces_(x, v, w, f, tq, invm, invi, radius, fixed, gravity, box, periodic,
+    def evaluate_forces_(x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity, box, periodic,
                          start, nbr, hist, touch, rows, fhalo, thalo, bounds, kn, c_e, kt,
                          etat_ratio, mu, frictional, wall_axis, wall_pos, wall_sign, wall_hist,
                          wall_fbuf, status):
         """See :func:`evaluate_forces`."""
         nchunk = bounds.shape[0] - 1
         bad = np.zeros((nchunk, 2), np.int64)
-        acc = np.zeros((x.shape[0], 6))  # dt = 0: the prediction is not used
-        # f and tq hold the last forces (see pair_forces); the halos are zero
+        # f and tq hold the last forces (see pair_forces); the halos are zero.  At
+        # dt = 0 the pair loop's prediction hdt * acc is not used, but it must be
+        # finite (0 * inf is NaN): acc may hold a stopped run's accelerations
         for i in range(x.shape[0]):
             for a in range(3):
                 f[i, a] = 0.0
                 tq[i, a] = 0.0
+            for a in range(6):
+                acc[i, a] = 0.0
         pair_forces_(x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, f, tq,
                      fhalo, thalo, box, periodic, kn, c_e, kt, etat_ratio, mu, 0.0, bad)
         # kick and drift as run-time bools: the compiled reduce_kick of the steps
@@ -1243,17 +1248,19 @@ def _evaluate_forces_for(frictional):
 _EVALUATE_FORCES = {True: _evaluate_forces_for(True), False: _evaluate_forces_for(False)}
 
 
-def evaluate_forces(x, v, w, f, tq, invm, invi, radius, fixed, gravity, box, periodic,
+def evaluate_forces(x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity, box, periodic,
                     start, nbr, hist, touch, rows, fhalo, thalo, bounds, kn, c_e, kt, etat_ratio,
                     mu, frictional, wall_axis, wall_pos, wall_sign, wall_hist, wall_fbuf,
                     status):
     """Forces and torques at the current state, without moving or advancing history.
 
     The springs of wall contacts that no longer overlap are cleared (pairs'
-    springs are cleared by :meth:`basalseis.dem.System._prepare`).  The compiled
+    springs are cleared by :meth:`basalseis.dem.System._prepare`).  ``acc``
+    (N, 6) is scratch (zeroed here, then the accelerations of these forces), as
+    in :func:`advance`.  The compiled
     kernel is chosen by ``frictional`` (``_EVALUATE_FORCES``)."""
     _EVALUATE_FORCES[bool(frictional)](
-        x, v, w, f, tq, invm, invi, radius, fixed, gravity, box, periodic, start, nbr, hist,
+        x, v, w, f, tq, acc, invm, invi, radius, fixed, gravity, box, periodic, start, nbr, hist,
         touch, rows, fhalo, thalo, bounds, kn, c_e, kt, etat_ratio, mu, frictional, wall_axis,
         wall_pos, wall_sign, wall_hist, wall_fbuf, status)
 

@@ -93,7 +93,10 @@ def _vector3(name, value):
     return arr
 
 
-def _per_particle(name, value, n, width, default=0.0):
+def _per_particle(name, value, n, width, default=0.0, copy=True):
+    """``value`` checked as one finite float per particle (``width`` 0) or one row of
+    ``width``; a copy unless ``copy`` is False (then possibly the caller's array,
+    for a caller that copies it into its own)."""
     if value is None:
         return np.full((n, width) if width else n, default, dtype=float)
     arr = np.asarray(value, dtype=float)
@@ -109,7 +112,17 @@ def _per_particle(name, value, n, width, default=0.0):
             raise ValueError(f"{name} must have shape ({n}, {width}), got {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be finite")
-    return arr.copy()
+    return arr.copy() if copy else arr
+
+
+def _grown(old, n, rows=None):
+    """``old`` with ``n`` rows appended (``rows``, or left to be written), allocated
+    once."""
+    out = np.empty((old.shape[0] + n,) + old.shape[1:], old.dtype)
+    out[:old.shape[0]] = old
+    if rows is not None:
+        out[old.shape[0]:] = rows
+    return out
 
 
 class System:
@@ -201,6 +214,9 @@ class System:
         self._hist = np.zeros((0, 3))
         self._touch = np.zeros(0, np.bool_)
         self._wall_hist = np.zeros((0, 3))
+        # scratch of a run: the accelerations the dashpots predict with (engine.advance)
+        self._acc = np.zeros((0, 6))
+        self._x_build = np.zeros((0, 3))  # positions at the last list build
         self._dirty = True
         self._dt = None
         self._dt_override = None
@@ -262,11 +278,11 @@ class System:
             raise ValueError("positions holds no particle (shape (0, 3)); give at least one row (m)")
         if not np.all(np.isfinite(x)):
             raise ValueError("positions must be finite")
-        r = _per_particle("radius", radius, n, 0)
+        r = _per_particle("radius", radius, n, 0, copy=False)
         if np.any(r <= 0):
             raise ValueError("radius must be > 0 m for every particle")
-        v = _per_particle("velocity", velocity, n, 3)
-        w = _per_particle("omega", omega, n, 3)
+        v = _per_particle("velocity", velocity, n, 3, copy=False)
+        w = _per_particle("omega", omega, n, 3, copy=False)
         if fixed is None:
             fx = np.zeros(n, dtype=np.bool_)
         else:
@@ -276,21 +292,28 @@ class System:
             if fx.shape != (n,) or fx.dtype.kind not in "bi":
                 raise ValueError(f"fixed must be a bool or a bool array of shape ({n},)")
             fx = fx.astype(np.bool_)
-        v[fx] = 0.0
-        w[fx] = 0.0
-        x = self._inside_box(x)
-        mass = self.material.density * 4.0 / 3.0 * np.pi * r**3
-        inertia = 0.4 * mass * r**2
+        # each array grows once, the new rows written into it: copies of the inputs
+        # and temporaries of the size of the particles would raise the peak memory
+        # of building a large bed above that of running it
         old_n = self.n_particles
-        self._x = np.concatenate([self._x, x])
-        self._v = np.concatenate([self._v, v])
-        self._w = np.concatenate([self._w, w])
-        self._f = np.concatenate([self._f, np.zeros((n, 3))])
-        self._tq = np.concatenate([self._tq, np.zeros((n, 3))])
-        self._radius = np.concatenate([self._radius, r])
-        self._fixed = np.concatenate([self._fixed, fx])
-        self._invm = np.concatenate([self._invm, np.where(fx, 0.0, 1.0 / mass)])
-        self._invi = np.concatenate([self._invi, np.where(fx, 0.0, 1.0 / inertia)])
+        xs = _grown(self._x, n)
+        self._inside_box(x, out=xs[old_n:])  # the ValueError before any state changes
+        vs = _grown(self._v, n, v)
+        ws = _grown(self._w, n, w)
+        vs[old_n:][fx] = 0.0
+        ws[old_n:][fx] = 0.0
+        mass = self.material.density * 4.0 / 3.0 * np.pi * r**3
+        invm = _grown(self._invm, n)
+        np.divide(1.0, mass, out=invm[old_n:])
+        invi = _grown(self._invi, n)
+        np.divide(1.0, 0.4 * mass * r**2, out=invi[old_n:])
+        invm[old_n:][fx] = 0.0
+        invi[old_n:][fx] = 0.0
+        self._x, self._v, self._w, self._invm, self._invi = xs, vs, ws, invm, invi
+        self._f = _grown(self._f, n, 0.0)
+        self._tq = _grown(self._tq, n, 0.0)
+        self._radius = _grown(self._radius, n, r)
+        self._fixed = _grown(self._fixed, n, fx)
         nw = len(self._wall_axis)
         if self.material.frictional and nw:
             self._wall_hist = np.concatenate([self._wall_hist, np.zeros((n * nw, 3))])
@@ -384,9 +407,14 @@ class System:
         self._x[:] = self._inside_box(x)
         self._dirty = True
 
-    def _inside_box(self, x):
-        """Positions wrapped on periodic axes; ValueError outside a closed axis."""
-        x = np.array(x, dtype=float)
+    def _inside_box(self, x, out=None):
+        """Positions wrapped on periodic axes, a copy (or into ``out``); ValueError
+        outside a closed axis."""
+        if out is None:
+            x = np.array(x, dtype=float)
+        else:
+            out[...] = x
+            x = out
         for a in range(3):
             if self.periodic[a]:
                 x[:, a] = np.mod(x[:, a], self.box[a])
@@ -963,7 +991,10 @@ class System:
         self._start, self._nbr, self._hist, self._touch = build(
             self._x, self._radius, self._fixed, self.box, self.periodic, self._ncell,
             self.skin, self._start, self._nbr, self._hist, self._touch, mat.frictional)
-        self._x_build = self._x.copy()
+        if self._x_build.shape == self._x.shape:
+            self._x_build[...] = self._x  # in place: no second copy at the peak
+        else:
+            self._x_build = self._x.copy()
         self.rebuilds += 1
 
     def _prepare(self):
@@ -978,7 +1009,8 @@ class System:
         # contact flags: "overlapped at the last force evaluation", which is now;
         # a spring of a pair that no longer touches (moved by the positions
         # setter) is dropped with it
-        self._touch = self._overlapping_pairs()
+        overlapping(self._x, self._radius, self._start, self._nbr, self.box, self.periodic,
+                    self._touch)  # in place: the list was just built
         if self._hist.shape[0]:
             self._hist[~self._touch] = 0.0
         self._bounds = bounds
@@ -1009,10 +1041,17 @@ class System:
         self._dirty = False
         self._raise_for(status, self.step)
 
+    def _acc_scratch(self):
+        """The (N, 6) scratch of the accelerations a run predicts with, kept between
+        runs: allocating it per run added 48 B per particle to the peak."""
+        if self._acc.shape[0] != self.n_particles:
+            self._acc = np.empty((self.n_particles, 6))
+        return self._acc
+
     def _evaluate(self, status):
         mat = self.material
         engine.evaluate_forces(
-            self._x, self._v, self._w, self._f, self._tq, self._invm, self._invi, self._radius,
+            self._x, self._v, self._w, self._f, self._tq, self._acc_scratch(), self._invm, self._invi, self._radius,
             self._fixed, self._gravity, self.box, self.periodic, self._start, self._nbr,
             self._hist, self._touch, self._rows, self._fhalo, self._thalo, self._bounds, mat.kn,
             mat.damping_factor, mat.kt, mat.etat_ratio, mat.friction, mat.frictional,
@@ -1133,7 +1172,8 @@ class System:
     def _call_advance(self, steps, record, plates, mat, status, dt):
         (self._start, self._nbr, self._hist, self._touch, self._rows, self._fhalo, self._thalo,
          done) = engine.advance(
-            int(steps), self.step, self._x, self._v, self._w, self._f, self._tq, self._invm,
+            int(steps), self.step, self._x, self._v, self._w, self._f, self._tq,
+            self._acc_scratch(), self._invm,
             self._invi, self._radius, self._fixed, self._gravity, dt, self.box, self.periodic,
             self._ncell, self.skin, self._x_build, self._start, self._nbr, self._hist,
             self._touch, self._rows, self._fhalo, self._thalo, self._bounds, mat.kn,
