@@ -39,6 +39,8 @@ SWEEP = ROOT / "scenes/sweeps/cell_size.toml"
 #: The study's target global inertial numbers, V d / (H sqrt(P / rho_s)).
 TARGETS = (0.3, 0.1, 0.03, 0.01, 0.003)
 REFERENCE = (40, 20)   # the seed's cell: 40 d plate, 20 d bed
+#: The geometry the regime table is rebuilt on (issue #23, item 3): 16 d plate, 20 d bed.
+TABLE_GEOMETRY = (16, 20)
 
 
 def global_inertial_number(rows):
@@ -173,21 +175,54 @@ def convergence(rows):
     return out
 
 
-def holdout(rows):
-    """The shipped table's inverse on each run (a held-out run: other plate, bed or seed than
-    every table row): I from Lambda and f_mean with the run's plate area (Lambda compared as
-    Lambda A / d^2, seed Eq. P_sc), against the run's coarse-grained I."""
+def is_table_geometry(r):
+    """Whether a row is of the geometry the table is rebuilt on (:data:`TABLE_GEOMETRY`, t_col/10)."""
+    return r["geometry"] == TABLE_GEOMETRY and float(r["dt_factor"]) == 10.0
+
+
+def provisional_table(rows, leave_out_seed=None):
+    """The study's rows of :data:`TABLE_GEOMETRY` as a regime table (all of them: the rows
+    at the I = 0.3 target are late start-up states, as in the shipped table), without the
+    rows of seed ``leave_out_seed``."""
+    keep = [i for i, r in enumerate(table_rows_unsorted(rows))
+            if is_table_geometry(r) and (leave_out_seed is None or int(r["seed"]) != leave_out_seed)]
+    return rows.isel(run=keep)
+
+
+def table_rows_unsorted(rows):
+    """:func:`table_rows` in the rows file's order."""
+    order = {str(v): i for i, v in enumerate(rows["run"].values)}
+    return sorted(table_rows(rows), key=lambda r: order[r["run"]])
+
+
+def holdout(rows, provisional=False):
+    """The inverse on each run held out of the table: I from Lambda and f_mean with the run's
+    plate area (Lambda compared as Lambda A / d^2, seed Eq. P_sc), against the run's
+    coarse-grained I.  The table is the shipped one (every run of the study differs from its
+    rows in plate, bed, seed or time step), or with ``provisional`` the study's own
+    :data:`TABLE_GEOMETRY` rows (:func:`provisional_table`): a run of another geometry is
+    inferred from all of them, a run of that geometry from the other seed's rows only."""
     import basalseis
     from basalseis.analysis.upscale import UncorrelatedForcingWarning
 
     out = []
+    tables = {}
     for r in table_rows(rows):
+        table = None
+        if provisional:
+            seed = int(r["seed"]) if is_table_geometry(r) else None
+            if seed not in tables:
+                tables[seed] = provisional_table(rows, leave_out_seed=seed)
+            table = tables[seed]
+            if table.sizes["run"] < 2:
+                continue
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UncorrelatedForcingWarning)
             est = basalseis.infer_regime(fluctuation=float(r["fluctuation"]),
                                          mean_frequency=float(r["mean_frequency"]),
                                          diameter=float(r["diameter"]), kn=float(r["kn"]),
-                                         density=float(r["density"]), footprint_area=float(r["plate_area"]))
+                                         density=float(r["density"]), footprint_area=float(r["plate_area"]),
+                                         table=table)
         measured = float(r["inertial_number"])
         flags = [n for n in ("outside_table", "ambiguous", "undecidable") if getattr(est, n)]
         out.append({**r, "inferred": float(est.inertial_number), "ratio": float(est.inertial_number) / measured,
@@ -196,16 +231,32 @@ def holdout(rows):
     return out
 
 
-def holdout_markdown(rows):
+def holdout_markdown(rows, provisional=False):
     head = ("| I target | plate x bed (d) | dt_factor | seed | steady | I (cg) | I inferred | inferred / cg "
             "| regime (cg) | regime inferred | flags |")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
-    for h in holdout(rows):
+    for h in holdout(rows, provisional):
         lines.append(f"| {h['target']:g} | {h['geometry'][0]} x {h['geometry'][1]} | {float(h['dt_factor']):g} | "
                      f"{int(h['seed'])} | {'yes' if int(h['steady']) else 'no'} | {float(h['inertial_number']):.3g} "
                      f"| {h['inferred']:.3g} | {h['ratio']:.2f} | {h['regime_measured']} | {h['regime_inferred']} | "
                      f"{', '.join(h['flags']) or '-'} |")
+    if provisional:
+        lines += ["", holdout_summary(holdout(rows, provisional))]
     return "\n".join(lines)
+
+
+def holdout_summary(held):
+    """One line per bed height: how many held-out runs are within a factor 2 and in the right regime."""
+    out = []
+    for bed in sorted({h["geometry"][1] for h in held}):
+        sel = [h for h in held if h["geometry"][1] == bed]
+        within = [h for h in sel if 0.5 <= h["ratio"] <= 2.0]
+        right = [h for h in sel if h["regime_inferred"] == h["regime_measured"]]
+        ratios = [h["ratio"] for h in sel]
+        out.append(f"{bed} d beds: {len(within)} of {len(sel)} runs within a factor 2 "
+                   f"(inferred / cg {min(ratios):.2f}-{max(ratios):.2f}), {len(right)} of {len(sel)} in the "
+                   f"right regime.")
+    return " ".join(out)
 
 
 def convergence_markdown(rows):
@@ -311,7 +362,8 @@ def main(argv=None):
         rows.to_netcdf(tmp)
         tmp.replace(rows_path)
     figure(rows, Path(args.figure))
-    tables = {"rows": markdown(rows), "convergence": convergence_markdown(rows), "holdout": holdout_markdown(rows)}
+    tables = {"rows": markdown(rows), "convergence": convergence_markdown(rows), "holdout": holdout_markdown(rows),
+              "holdout_16x20": holdout_markdown(rows, provisional=True)}
     if args.page:
         update_page(Path(args.page), tables, rows)
     for table in tables.values():
