@@ -650,3 +650,59 @@ COH = upscale.tile_coherence(tile_run(np.random.default_rng(37).normal(size=(512
 def test_coherence_bad_input(call, error, match):
     with pytest.raises(error, match=match):
         call()
+
+
+# --------------------------------------------------------------------------
+# The regime table's coherence model per row
+# --------------------------------------------------------------------------
+def _tiled_run(c, seed, n=2**14, inertial=0.05):
+    """A 4 x 4-tile run whose tiles share a common AR(1) part: rho = c at every separation."""
+    rng = np.random.default_rng(seed)
+    common = ar1(n, 0.9, rng)
+    own = ar1(n, 0.9, rng, size=16).reshape(4, 4, n)
+    tiles = 2.0 + 0.2 * (math.sqrt(c) * common + math.sqrt(1 - c) * own)
+    tiles = np.moveaxis(tiles, -1, 0)  # (time, tile_x, tile_z)
+    return make_run(tiles.sum(axis=(1, 2)), tiles=tiles, kn=1e6, density=1050.0, scene="shear_cell",
+                    inertial_number=inertial, seed=seed)
+
+
+def test_the_table_stores_each_rows_coherence_model_without_loss(tmp_path):
+    """build_table(coherence=True) stores fit_coherence per half-decade band; coherence_model gives
+    back a model whose footprint PSD equals the one from the run's own fit to rounding
+    (rtol 1e-12), the footprint from a tile to 1e4 plates; the stored c + a e^{-1 tile / l}
+    recovers the built-in rho = 0.3 at the nearest separation within 0.1 in the bands above
+    3 Hz. Its sampling error there, measured over 20 seeds of this run: a standard deviation
+    of 0.026 in the 3.16-10 Hz band (a few bins of 15 Welch segments) and <= 0.012 above, so
+    0.1 is >= 3.8 sigma. The two bands below hold one or two bins (sd 0.06) and are not
+    checked. A run without tiles holds NaN and has no model."""
+    from basalseis.regimes import table as regime_table
+
+    runs = {"a": _tiled_run(0.3, 1, inertial=0.03), "b": _tiled_run(0.3, 2, inertial=0.1)}
+    bare = _tiled_run(0.3, 3, inertial=0.2).drop_vars("force_tiles")
+    tab = regime_table.build_table({**runs, "bare": bare}, coherence=True)
+    regime_table.validate_table(tab)
+    tab.to_netcdf(tmp_path / "table.nc")
+    tab = regime_table.load_table(tmp_path / "table.nc")  # what a user saves and loads
+    assert tab["coherence_plate"].dims == ("run", "coherence_band")
+    np.testing.assert_allclose(tab["coherence_band_high"] / tab["coherence_band_low"], math.sqrt(10), rtol=1e-12)
+    assert np.isnan(tab["coherence_plate"].sel(run="bare")).all() and np.isnan(tab["tiles_x"].sel(run="bare"))
+    with pytest.raises(ValueError, match="no coherence model"):
+        regime_table.coherence_model(tab, "bare")
+    with pytest.raises(ValueError, match="coherence=True"):
+        regime_table.coherence_model(regime_table.build_table(runs), "a")
+    with pytest.raises(ValueError, match="not a row"):
+        regime_table.coherence_model(tab, "nope")
+    for rid, ds in runs.items():
+        stored = regime_table.coherence_model(tab, rid)
+        own = upscale.fit_coherence(upscale.tile_coherence(ds), bins_per_decade=2)
+        assert stored.attrs["tiles_x"] == 4 and stored.attrs["tile_length_x"] == pytest.approx(math.sqrt(PLATE) / 4)
+        np.testing.assert_allclose(stored["frequency"], own["frequency"], rtol=1e-12)
+        for area in (PLATE / 16, PLATE, 1e4 * PLATE):
+            for lid in (False, True):
+                a = upscale.footprint_psd(stored, area, lid=lid)
+                b = upscale.footprint_psd(own, area, lid=lid)
+                np.testing.assert_allclose(a["power"], b["power"], rtol=1e-12)
+                np.testing.assert_allclose(a["correlation_area"], b["correlation_area"], rtol=1e-12)
+        nearest = stored["plate_coherence"] + stored["bed_coherence"] * np.exp(
+            -stored.attrs["tile_length_x"] / stored["correlation_length_x"])
+        np.testing.assert_allclose(nearest.where(stored["frequency"] > 3.0, drop=True), 0.3, atol=0.1)

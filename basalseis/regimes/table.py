@@ -71,6 +71,7 @@ from .. import __version__, schemas
 from ..analysis import records, spectra
 
 __all__ = ["REGIMES", "REGIME_BOUNDARIES", "BINS_PER_DECADE", "VARIABLES", "SCENES", "FLUID_TOLERANCE",
+           "COHERENCE_VARIABLES", "COHERENCE_BANDS_PER_DECADE", "coherence_model",
            "regime_of", "scene_rows", "build_table", "load_table", "current_names", "validate_table",
            "band_metrics", "trend", "window_variance"]
 
@@ -140,6 +141,26 @@ VARIABLES = {
     "psd_frequency": (("run", "frequency"), "Hz", "mean frequency of the periodogram bins in each log bin"),
     "amplitude": (("run", "frequency"), "Hz^-0.5", "log-binned root of the periodogram over the mean force"),
 }
+#: The coherence model of a row (issue #24), present when the table is built with
+#: ``coherence=True``: :func:`basalseis.analysis.upscale.fit_coherence` of the run's tiles
+#: in half-decade bands (dim ``coherence_band``); NaN for a row without tiles.
+COHERENCE_VARIABLES = {
+    "coherence_plate": (("run", "coherence_band"), "1", "plate-wide coherence c of the tiles (upscale.fit_coherence)"),
+    "coherence_bed": (("run", "coherence_band"), "1", "amplitude a of the tiles' decaying coherence"),
+    "correlation_length_x": (("run", "coherence_band"), "m", "streamwise correlation length l_x of the tiles"),
+    "correlation_length_z": (("run", "coherence_band"), "m", "spanwise correlation length l_z of the tiles"),
+    "coherence_fit_residual": (("run", "coherence_band"), "1", "rms of measured minus fitted coherence"),
+    "coherence_tile_psd": (("run", "coherence_band"), "Hz-1",
+                           "band-mean PSD of one tile's force over the squared mean tile force"),
+    "tiles_x": (_R, "1", "tiles of the force plate along x (streamwise)"),
+    "tiles_z": (_R, "1", "tiles of the force plate along z (spanwise)"),
+    "tile_length_x": (_R, "m", "tile pitch along x"),
+    "tile_length_z": (_R, "m", "tile pitch along z"),
+    "mean_tile_force": (_R, "N", "time-mean force on one tile, mean over the tiles"),
+    "coherence_periodic": (_R, "1", "1 when the separations were taken with the minimum image (whole plate)"),
+}
+#: Bands per decade of the stored coherence model.
+COHERENCE_BANDS_PER_DECADE = 2
 _STRINGS = ("scene", "inertial_number_source")
 _RHEOLOGY = {"inertial_number": "inertial_number", "solid_fraction": "bed_solid_fraction",
              "effective_friction": "effective_friction", "dimensionless_temperature": "dimensionless_temperature"}
@@ -346,7 +367,7 @@ def _runs(runs):
 
 
 def build_table(runs, *, component="force_y", bins_per_decade=BINS_PER_DECADE, include_unsteady=False,
-                blocks=10, source=None):
+                blocks=10, source=None, coherence=False, coherence_segment=None):
     """Build the regime table from steady runs.
 
     Parameters
@@ -372,6 +393,16 @@ def build_table(runs, *, component="force_y", bins_per_decade=BINS_PER_DECADE, i
     source : str, optional
         What the runs are, for the ``source`` attribute; default the store's
         path or "run datasets".
+    coherence : bool
+        Also store each row's coherence model (:data:`COHERENCE_VARIABLES`):
+        :func:`basalseis.analysis.upscale.tile_coherence` of the run's
+        ``force_tiles`` and :func:`~basalseis.analysis.upscale.fit_coherence`
+        in half-decade bands, what :func:`coherence_model` gives back to
+        :func:`~basalseis.analysis.upscale.footprint_psd` (issue #24). Rows of
+        runs without tiles (or of a single tile) hold NaN. Default False.
+    coherence_segment : float, optional
+        Welch segment (s) of the tiles' cross-spectra; default
+        ``tile_coherence``'s (an eighth of the record).
 
     Returns
     -------
@@ -412,6 +443,8 @@ def build_table(runs, *, component="force_y", bins_per_decade=BINS_PER_DECADE, i
                           f"of the table (include_unsteady=True keeps it)", RuntimeWarning, stacklevel=2)
             continue
         row, f, p = _row(ds, rid, component, blocks)
+        if coherence:
+            row["_coherence"] = _row_coherence(ds, rid, component, coherence_segment)
         ds.close()  # a store's runs are opened lazily
         rows.append((rid, row))
         spectra_.append((f, p, row["mean_force"]))
@@ -446,6 +479,8 @@ def build_table(runs, *, component="force_y", bins_per_decade=BINS_PER_DECADE, i
         "frequency_lower": ("frequency", edges[:-1], {"units": "Hz", "long_name": "lower edge of the log bin"}),
         "frequency_upper": ("frequency", edges[1:], {"units": "Hz", "long_name": "upper edge of the log bin"}),
     }
+    if coherence:
+        _add_coherence(data, coords, [row.pop("_coherence") for _, row in rows])
     table = xr.Dataset(data, coords=coords, attrs={
         "title": "basalseis regime table: rheology and basal-force metrics of steady runs",
         "Conventions": "CF-1.8",
@@ -462,6 +497,134 @@ def build_table(runs, *, component="force_y", bins_per_decade=BINS_PER_DECADE, i
         "regimes": ", ".join(REGIMES),
     })
     return validate_table(table)
+
+
+def _row_coherence(ds, rid, component, segment):
+    """The coherence model of one run (a fit_coherence Dataset, tiles' mean force in attrs), or None."""
+    from ..analysis import upscale
+
+    if "force_tiles" not in ds or ds.sizes.get("tile_x", 1) * ds.sizes.get("tile_z", 1) < 2:
+        return None
+    coh = upscale.tile_coherence(ds, component, segment_duration=segment)
+    model = upscale.fit_coherence(coh, bins_per_decade=COHERENCE_BANDS_PER_DECADE)
+    axis = {"force_x": "x", "force_y": "y", "force_z": "z"}.get(component, component)
+    tiles = ds["force_tiles"].sel(component=axis)
+    mean = float(tiles.mean())
+    if not mean > 0:
+        raise ValueError(f"run {rid}: the mean tile force of {component} is {mean:g} N; it must be > 0")
+    model.attrs["mean_tile_force"] = mean
+    return model
+
+
+def _coherence_band_key(low):
+    """Index of a half-decade band from its lower edge (Hz): round(2 log10 f)."""
+    return int(round(COHERENCE_BANDS_PER_DECADE * math.log10(low)))
+
+
+def _add_coherence(data, coords, models):
+    """The :data:`COHERENCE_VARIABLES` of the rows (``models``: fit_coherence Datasets or None)."""
+    keys = sorted({_coherence_band_key(lo) for m in models if m is not None for lo in m["band_low"].values})
+    nrow, nband = len(models), len(keys)
+    where = {k: b for b, k in enumerate(keys)}
+    fields = {name: np.full((nrow, nband), np.nan) for name, (dims, _, _) in COHERENCE_VARIABLES.items()
+              if dims == ("run", "coherence_band")}
+    scalars = {name: np.full(nrow, np.nan) for name, (dims, _, _) in COHERENCE_VARIABLES.items() if dims == _R}
+    source = {"coherence_plate": "plate_coherence", "coherence_bed": "bed_coherence",
+              "correlation_length_x": "correlation_length_x", "correlation_length_z": "correlation_length_z",
+              "coherence_fit_residual": "fit_residual"}
+    for i, m in enumerate(models):
+        if m is None:
+            continue
+        cols = [where[_coherence_band_key(lo)] for lo in m["band_low"].values]
+        for name, var in source.items():
+            fields[name][i, cols] = m[var].values
+        fields["coherence_tile_psd"][i, cols] = m["tile_psd"].values / m.attrs["mean_tile_force"] ** 2
+        scalars["tiles_x"][i], scalars["tiles_z"][i] = m.attrs["tiles_x"], m.attrs["tiles_z"]
+        scalars["tile_length_x"][i] = m.attrs["tile_length_x"]
+        scalars["tile_length_z"][i] = m.attrs["tile_length_z"]
+        scalars["mean_tile_force"][i] = m.attrs["mean_tile_force"]
+        scalars["coherence_periodic"][i] = float(bool(m.attrs["periodic"]))
+    for name, (dims, units, long_name) in COHERENCE_VARIABLES.items():
+        values = fields[name] if name in fields else scalars[name]
+        data[name] = (dims, values, {"units": units, "long_name": long_name})
+    edges = np.array([[10.0 ** (k / COHERENCE_BANDS_PER_DECADE), 10.0 ** ((k + 1) / COHERENCE_BANDS_PER_DECADE)]
+                      for k in keys]).reshape(-1, 2)
+    coords["coherence_band"] = ("coherence_band", np.sqrt(edges[:, 0] * edges[:, 1]),
+                                {"units": "Hz", "long_name": "centre of the coherence model's half-decade band"})
+    coords["coherence_band_low"] = ("coherence_band", edges[:, 0], {"units": "Hz", "long_name": "lower band edge"})
+    coords["coherence_band_high"] = ("coherence_band", edges[:, 1], {"units": "Hz", "long_name": "upper band edge"})
+
+
+def coherence_model(table, run):
+    """A row's stored coherence model as :func:`basalseis.analysis.upscale.fit_coherence` returns it.
+
+    What :func:`~basalseis.analysis.upscale.footprint_psd` and
+    ``scale_psd(method="coherence", model=...)`` take (issue #24): per
+    half-decade band the plate-wide coherence c, the bed's amplitude a and
+    lengths l_x, l_z, and the tile PSD (the stored one over the squared mean
+    tile force, times the row's ``mean_tile_force`` squared); attrs the tile counts and pitches of the plate it was measured
+    on (the extrapolation's reference), ``diameter`` and ``inertial_number``.
+
+    Parameters
+    ----------
+    table : xarray.Dataset
+        A table built with ``build_table(..., coherence=True)``.
+    run : str or int
+        The row: its run id, or its index.
+
+    Raises
+    ------
+    ValueError
+        A table without coherence variables, an unknown run, or a row
+        without a model (its run had no tiles).
+    """
+    if "coherence_plate" not in table:
+        raise ValueError("table: no coherence model per row; build it with build_table(..., coherence=True)")
+    ids = [str(r) for r in table["run"].values]
+    if isinstance(run, (int, np.integer)) and not isinstance(run, (bool, np.bool_)):
+        if not -len(ids) <= run < len(ids):
+            raise ValueError(f"run: index {run} outside the table's {len(ids)} rows")
+        i = int(run) % len(ids)
+    elif str(run) in ids:
+        i = ids.index(str(run))
+    else:
+        raise ValueError(f"run: {run!r} is not a row of the table (its runs: {', '.join(ids[:5])}"
+                         f"{', ...' if len(ids) > 5 else ''})")
+    row = table.isel(run=i)
+    keep = np.isfinite(row["coherence_plate"].values)
+    if not keep.any():
+        raise ValueError(f"run {ids[i]!r}: no coherence model (its run had no force tiles)")
+    row = row.isel(coherence_band=np.flatnonzero(keep))
+    nx, nz = int(row["tiles_x"]), int(row["tiles_z"])
+    mean_tile = float(row["mean_tile_force"])
+
+    def var(values, units, long_name):
+        return "frequency", np.asarray(values, dtype=float), {"units": units, "long_name": long_name}
+
+    px, pz = float(row["tile_length_x"]), float(row["tile_length_z"])
+    out = xr.Dataset(
+        {
+            "plate_coherence": var(row["coherence_plate"], "1", "plate-wide coherence c (uniform in separation)"),
+            "bed_coherence": var(row["coherence_bed"], "1", "amplitude a of the decaying coherence"),
+            "correlation_length_x": var(row["correlation_length_x"], "m", "streamwise correlation length l_x"),
+            "correlation_length_z": var(row["correlation_length_z"], "m", "spanwise correlation length l_z"),
+            "fit_residual": var(row["coherence_fit_residual"], "1",
+                                "rms of measured minus fitted coherence over separations"),
+            "band_low": var(row["coherence_band_low"], "Hz", "lower band edge"),
+            "band_high": var(row["coherence_band_high"], "Hz", "upper band edge"),
+            "tile_psd": var(row["coherence_tile_psd"].values * mean_tile ** 2, spectra.PSD_UNITS,
+                            "power spectral density of one tile, band mean"),
+        },
+        coords={"frequency": ("frequency", row["coherence_band"].values,
+                              {"units": "Hz", "long_name": "band centre frequency"})},
+        attrs={"component": table.attrs.get("component", "force_y"), "tiles_x": nx, "tiles_z": nz,
+               "tile_length_x": px, "tile_length_z": pz, "tile_area": px * pz,
+               "periodic": int(row["coherence_periodic"]),
+               "diameter": float(row["diameter"]), "inertial_number": float(row["inertial_number"]),
+               "mean_tile_force": mean_tile, "run": ids[i],
+               "history": f"basalseis.regimes.table.coherence_model: row {ids[i]} of the regime table"},
+    )
+    return out
 
 
 # --------------------------------------------------------------------------
