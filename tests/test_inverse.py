@@ -23,7 +23,7 @@ import xarray as xr
 import basalseis
 from basalseis import Material, plot, scenes, schemas, seismic
 from basalseis.regimes import inverse, table as regime_table
-from basalseis.analysis import spectra
+from basalseis.analysis import spectra, upscale
 from basalseis.seismic.green import RayleighGreen
 
 matplotlib.use("Agg")
@@ -281,6 +281,59 @@ def test_area_scaling_of_lambda(table):
     assert old.inertial_number == four.inertial_number
     with pytest.raises(TypeError, match="got both 'area' and 'footprint_area'"):
         basalseis.infer_regime(lam, diameter=0.005, area=plate, footprint_area=plate, table=table)
+
+
+def _locked_tiles(ds):
+    """``ds`` with 4 x 4 identical tiles of its force (rho = 1 at every separation: a plate
+    that moves as one, as a rigid lid under constant pressure makes it near its mode)."""
+    n = ds.sizes["time"]
+    tiles = np.broadcast_to((ds["force_y"].values / 16.0)[:, None, None, None], (n, 3, 4, 4)).copy()
+    tiles[:, [0, 2]] *= 0.0
+    return ds.assign(force_tiles=(("time", "component", "tile_x", "tile_z"), tiles, {"units": "N"})).assign_coords(
+        component=["x", "y", "z"])
+
+
+@pytest.fixture(scope="module")
+def locked_table():
+    runs = {f"r{i}": _locked_tiles(run(I, s)) for i, (I, s) in
+            enumerate((I, s) for I in np.logspace(-3, 0, 9) for s in (0, 1))}
+    return regime_table.build_table(runs, coherence=True)
+
+
+def test_coherence_upscaling_removes_the_lids_plate_wide_coherence(locked_table):
+    """upscaling='coherence' on rows whose 16 tiles move as one (fitted c = 1, a = 0): the
+    field footprint keeps none of the plate-wide part (a free surface), so each row's Lambda
+    A / d^2 is carried to the footprint as 1/16 of P_sc's (G = S_A / (S_plate A / A_plate),
+    S_A = N_A S_tile, S_plate = 16^2 S_tile; to the fit's precision, 1e-6). An observation
+    made that way at 100 plates reads the row's I back (within 1.5x: the trend's scatter);
+    P_sc, which keeps the plate-wide part, misreads it (Lambda 16x off the rows' trend).
+    Without a model the call says how to build one."""
+    from basalseis.regimes import inverse
+
+    plate = (8 * 0.005) ** 2
+    gain = inverse._coherence_gain(locked_table, 100 * plate)
+    np.testing.assert_allclose(gain, 1 / 16, rtol=1e-6)
+    target = 3e-2
+    lam, fmean = seed_metrics(run(target, 7))
+    observed = lam / 100 / 16  # the Lambda of a field footprint of 100 plates
+    with pytest.warns(upscale.CoherenceExtrapolationWarning):
+        est = basalseis.infer_regime(observed, fmean, diameter=0.005, footprint_area=100 * plate,
+                                     table=locked_table, upscaling="coherence")
+    sc = basalseis.infer_regime(observed, fmean, diameter=0.005, footprint_area=100 * plate, table=locked_table)
+    same = basalseis.infer_regime(lam, fmean, diameter=0.005, table=locked_table)
+    assert est.inertial_number == pytest.approx(same.inertial_number, rel=0.05)
+    assert abs(math.log10(est.inertial_number / target)) < math.log10(1.5)
+    assert sc.outside_table or abs(math.log10(sc.inertial_number / target)) > math.log10(1.3)
+    assert any("coherence model" in note for note in est.notes)
+    with pytest.raises(ValueError, match="coherence=True"):
+        basalseis.infer_regime(observed, fmean, diameter=0.005, footprint_area=100 * plate,
+                               table=regime_table.build_table({"a": run(0.01, 0), "b": run(0.1, 0)}),
+                               upscaling="coherence")
+    with pytest.raises(ValueError, match="band=None"):
+        basalseis.infer_regime(observed, fmean, diameter=0.005, band=(100, 1000), table=locked_table,
+                               upscaling="coherence")
+    with pytest.raises(ValueError, match="'uncorrelated' or 'coherence'"):
+        basalseis.infer_regime(observed, fmean, diameter=0.005, table=locked_table, upscaling="tsai")
 
 
 # --------------------------------------------------------------------------

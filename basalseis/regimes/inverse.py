@@ -249,6 +249,31 @@ def _table_metrics(table, band, timescale):
                 errors)
 
 
+def _coherence_gain(table, footprint_area):
+    """Per row, G = Lambda(footprint) A / (Lambda_row A_plate): the row's binned PSD over its Lambda
+    band carried to ``footprint_area`` (m^2) by its coherence model (``upscale.scale_psd``,
+    ``method="coherence"``: free surface over the plate under its lid), over the same PSD
+    carried by P_sc. NaN for a row without a model."""
+    f = table["frequency"].values
+    upper = table["frequency_upper"].values
+    gain = np.full(table.sizes["run"], np.nan)
+    for i in range(table.sizes["run"]):
+        if not np.isfinite(table["coherence_plate"].values[i]).any():
+            continue
+        model = regime_table.coherence_model(table, i)
+        plate = float(table["plate_area"].values[i])
+        fmin = float(table["fluctuation_fmin"].values[i])
+        psd = table["psd"].values[i]
+        width = table["psd_bandwidth"].values[i]
+        use = np.isfinite(psd) & (width > 0) & (upper > fmin)
+        power = xr.DataArray(np.where(use, psd, 0.0), dims="frequency", coords={"frequency": f},
+                             attrs={"inertial_number": float(table["inertial_number"].values[i])})
+        scaled = upscale.scale_psd(power, plate, footprint_area, method="coherence", model=model)
+        total = float(np.sum(power.values * width))
+        gain[i] = float(np.sum(scaled.values * width)) * plate / footprint_area / total if total > 0 else np.nan
+    return gain
+
+
 def _posterior(observed, rows_x, rows_metrics, grid, errors, row_errors):
     """Log-likelihood (m, g) and chi-square minimum (m,) of m observations on the grid.
 
@@ -298,7 +323,7 @@ def _credible_set(post, level, step):
 @renamed(area="footprint_area")
 def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, density=1050.0, band=None,
                  table=None, *, scene="shear_cell", fluid=None, footprint_area=None, level=0.68, max_interval=0.5,
-                 uncertainty=None):
+                 uncertainty=None, upscaling="uncorrelated"):
     """Inertial number and regime of a flow from its basal-force metrics.
 
     Parameters
@@ -341,6 +366,20 @@ def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, 
         uncorrelated forcing falls as 1/area, so it is compared as
         Lambda area / d^2; default a plate of the table's size in grain
         areas, ``attrs["plate_grains"] * d^2``.
+    upscaling : {"uncorrelated", "coherence"}
+        How a row's Lambda is carried from its plate to ``footprint_area``.
+        ``"uncorrelated"`` (default): the seed's Eq. P_sc, Lambda area / d^2
+        compared as above. ``"coherence"``: through the row's stored coherence
+        model (a table built with ``build_table(..., coherence=True)``, issue
+        #24): the row's binned PSD times the model's gain S_A / S_plate per band
+        (:func:`basalseis.analysis.upscale.scale_psd`, ``method="coherence"``:
+        the footprint with a free surface over the row's plate under its lid),
+        integrated over the row's Lambda band and divided by the footprint's
+        squared mean force. So a row's Lambda A / d^2 becomes
+        Lambda_row A_plate / d^2 times G = sum P g df (A_plate / A) / sum P df,
+        G = 1 for uncorrelated forcing. Rows without a model are left out of the
+        Lambda trend (a note says how many). Needs ``band`` None; a footprint
+        larger than the row's plate issues ``CoherenceExtrapolationWarning``.
     level : float
         Probability of the credible interval, in (0, 1); default 0.68.
     max_interval : float
@@ -402,6 +441,16 @@ def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, 
     fm = nan if mean_frequency is None else _quantity(mean_frequency, "mean_frequency", "Hz", ("Hz", "s-1"))
     if a is None:
         a = grains * d**2
+    if upscaling not in ("uncorrelated", "coherence"):
+        raise ValueError(f"upscaling must be 'uncorrelated' or 'coherence'; got {upscaling!r}")
+    if upscaling == "coherence":
+        if band is not None:
+            raise ValueError("upscaling='coherence' carries the whole Lambda band (from the row's f_min to "
+                             "Nyquist) to the footprint; give band=None")
+        if "coherence_plate" not in tab:
+            raise ValueError("upscaling='coherence' needs a table with a coherence model per row: "
+                             "regimes.table.build_table(runs, coherence=True) from runs with force tiles; "
+                             "the shipped table has none")
     try:
         sig = np.zeros(2) if uncertainty is None else np.asarray(uncertainty, dtype=np.float64)
     except (TypeError, ValueError):
@@ -426,12 +475,20 @@ def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, 
     # a metric given but unusable (NaN or <= 0) while the other one is usable
     lost_lam = (fluctuation is not None) & ~np.isfinite(obs_lam) & np.isfinite(obs_f)
     lost_f = (mean_frequency is not None) & ~np.isfinite(obs_f) & np.isfinite(obs_lam)
-    groups = [np.arange(n)] if band is None else [np.flatnonzero(tau == t) for t in np.unique(tau)]
+    if upscaling == "coherence":
+        groups = [np.flatnonzero(a == value) for value in np.unique(a)]
+    else:
+        groups = [np.arange(n)] if band is None else [np.flatnonzero(tau == t) for t in np.unique(tau)]
+    without_model = 0
     for idx in groups:
         idx = idx[~missing[idx]]
         if idx.size == 0:
             continue
         rows_x, rows_lam, rows_f, rows_err = _table_metrics(tab, band, None if band is None else tau[idx[0]])
+        if upscaling == "coherence":
+            gain = _coherence_gain(tab, float(a[idx[0]]))
+            without_model = int(np.sum(~np.isfinite(gain) & np.isfinite(rows_lam)))
+            rows_lam = rows_lam + np.log10(gain)
         finite = np.isfinite(rows_x) & (np.isfinite(rows_lam) | np.isfinite(rows_f))
         if finite.sum() < 2:
             raise ValueError(f"band {band} Hz: fewer than two rows of the table cover it (in f tau_p, for "
@@ -472,6 +529,10 @@ def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, 
         value[missing] = False
     regime = np.where(missing, "unknown", regime_of(np.where(missing, 1.0, best)))
     notes = _notes(fluctuation is not None, mean_frequency is not None, flags, missing, band, max_interval)
+    if upscaling == "coherence":
+        notes += (("Lambda compared through each row's coherence model (upscaling='coherence')"
+                   + (f"; {without_model} row(s) without a model left out of the Lambda trend."
+                      if without_model else ".")),)
     lost_lam, lost_f = lost_lam & ~missing, lost_f & ~missing
     for lost, name, other in ((lost_lam, "Lambda", "f_mean"), (lost_f, "f_mean", "Lambda")):
         if lost.any():
