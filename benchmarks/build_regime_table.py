@@ -63,6 +63,9 @@ def main():
     parser.add_argument("--workers", type=int, default=None, help="LocalCluster workers (default: one per core)")
     parser.add_argument("--holdout", nargs="+", help="sweep files of runs not in the table, for the round trip")
     parser.add_argument("--dry-run", action="store_true", help="list the runs and their cost, run nothing")
+    parser.add_argument("--coherence", action="store_true",
+                        help="store each row's coherence model from its force tiles (build_table(coherence=True), "
+                             "for infer_regime(upscaling='coherence'))")
     parser.add_argument("--include-unsteady", nargs="*", metavar="KIND", default=None,
                         help="keep runs that did not pass the stationarity test within max_blocks: all of "
                              "them, or those of the scene kinds named (e.g. shear_cell)")
@@ -101,7 +104,8 @@ def main():
         runs.update(sweeps.open_runs(store))
         sources.append(f"{os.path.relpath(path, ROOT)} ({len(cells)} runs of {duration:g} s at {rate:g} Hz)")
     unsteady = False if args.include_unsteady is None else (args.include_unsteady or True)
-    table = regime_table.build_table(runs, include_unsteady=unsteady, source="; ".join(sources))
+    table = regime_table.build_table(runs, include_unsteady=unsteady, source="; ".join(sources),
+                                     coherence=args.coherence)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     table.to_netcdf(args.out)
     print(f"{table.sizes['run']} rows -> {args.out} ({(time.perf_counter() - start) / 3600:.2f} h)")
