@@ -580,6 +580,28 @@ def test_sweep_files_of_the_table_read():
     assert not table_ids & held
 
 
+@pytest.mark.parametrize("name, diameter", [("regime_table_16x20_submerged", 0.005),
+                                            ("regime_table_16x20_05mm_submerged", 0.0005)])
+def test_submerged_sweep_files_of_the_table_hold_both_fluids_three_i_two_seeds(name, diameter):
+    """Issue #23, item 3: submerged rows in water and the 1e-2 Pa s liquid, at least three I
+    each, two seeds, on the dry rows' 16 d x 16 d x 20 d cell with 2 d tiles."""
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "scenes" / "sweeps" / f"{name}.toml"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        settings = basalseis.regimes.sweep.read_sweep(path)
+    cells = settings["scenes"]
+    assert len(cells) == 12 and settings["rheology"] is True
+    # global I = V d / (H sqrt(P / rho_s)) with H = 20 d
+    combos = {(c.fluid.viscosity, round(c.wall_velocity / 20 / math.sqrt(2000 / 1050), 6), c.seed) for c in cells}
+    assert {v for v, _, _ in combos} == {8.9e-4, 1e-2} and {s for _, _, s in combos} == {0, 1}
+    assert sorted({i for _, i, _ in combos}) == pytest.approx([0.003, 0.03, 0.3], rel=1e-3)
+    assert len(combos) == 12
+    assert all(c.diameter == diameter and tuple(c.size) == (16, 16) and c.height == 20
+               and tuple(c.tiles) == (8, 8) and c.fluid.density == 1000.0 for c in cells)
+
+
 @pytest.mark.parametrize("suffix", ["_rough", ""])
 def test_quick_sweep_files_of_the_tables_and_their_holdouts_are_disjoint(suffix):
     """The shipped table's sweeps (``*_rough*.toml``, plate_relief 0.8) and the relief-0.5
