@@ -602,6 +602,21 @@ def test_submerged_sweep_files_of_the_table_hold_both_fluids_three_i_two_seeds(n
                and tuple(c.tiles) == (8, 8) and c.fluid.density == 1000.0 for c in cells)
 
 
+def test_the_chute_sweep_of_the_table_reaches_past_the_small_chutes_window():
+    """Issue #23, item 3: chutes beyond the 8 d chutes' steady window (19.5-23.5 degrees),
+    on 20 d and 40 d beds, two seeds each, with up to 16 blocks to get steady."""
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "scenes" / "sweeps" / "regime_table_16x20_chute.toml"
+    settings = basalseis.regimes.sweep.read_sweep(path)
+    cells = settings["scenes"]
+    assert {(c.height, c.angle, c.seed) for c in cells} == {
+        (h, a, s) for h in (20.0, 40.0) for a in (24.0, 25.5, 27.0) for s in (0, 1)}
+    assert all(c.kind == "inclined_chute" and tuple(c.size) == (16, 16) and tuple(c.tiles) == (8, 8)
+               for c in cells)
+    assert settings["max_blocks"] == 16 and settings["rheology"] is True
+
+
 @pytest.mark.parametrize("suffix", ["_rough", ""])
 def test_quick_sweep_files_of_the_tables_and_their_holdouts_are_disjoint(suffix):
     """The shipped table's sweeps (``*_rough*.toml``, plate_relief 0.8) and the relief-0.5
