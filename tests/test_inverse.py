@@ -617,6 +617,27 @@ def test_the_chute_sweep_of_the_table_reaches_past_the_small_chutes_window():
     assert settings["max_blocks"] == 16 and settings["rheology"] is True
 
 
+def test_the_rebuilt_tables_holdouts_differ_from_every_row_in_plate_bed_seed_and_some_in_pressure():
+    """Issue #23, item 4: the held-out cells differ from every row of the rebuilt table
+    (16 d x 16 d x 20 d, seeds 0 and 1, 2000 Pa) in plate size, bed height and seed, and
+    some in pressure, so in the dimensionless stiffness kn / (P d)."""
+    from pathlib import Path
+
+    folder = Path(__file__).resolve().parent.parent / "scenes" / "sweeps"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        held = basalseis.regimes.sweep.read_sweep(folder / "regime_table_16x20_holdout.toml")["scenes"]
+        rows = [c for name in ("high", "low") for c in
+                basalseis.regimes.sweep.read_sweep(folder / f"regime_table_16x20_{name}.toml")["scenes"]]
+    for c in held:
+        assert all(tuple(c.size) != tuple(r.size) and c.height != r.height and c.seed != r.seed for r in rows)
+    stiffness = {round(c.material.kn / (c.pressure * c.diameter)) for c in held}
+    assert stiffness == {25000, 100000, 400000}
+    # global I = V d / (H sqrt(P / rho_s)), H = height d
+    global_i = {round(c.wall_velocity / (c.height * math.sqrt(c.pressure / c.material.density)), 3) for c in held}
+    assert global_i == {0.003, 0.03, 0.3}
+
+
 @pytest.mark.parametrize("suffix", ["_rough", ""])
 def test_quick_sweep_files_of_the_tables_and_their_holdouts_are_disjoint(suffix):
     """The shipped table's sweeps (``*_rough*.toml``, plate_relief 0.8) and the relief-0.5
