@@ -329,9 +329,6 @@ def test_coherence_upscaling_removes_the_lids_plate_wide_coherence(locked_table)
         basalseis.infer_regime(observed, fmean, diameter=0.005, footprint_area=100 * plate,
                                table=regime_table.build_table({"a": run(0.01, 0), "b": run(0.1, 0)}),
                                upscaling="coherence")
-    with pytest.raises(ValueError, match="band=None"):
-        basalseis.infer_regime(observed, fmean, diameter=0.005, band=(100, 1000), table=locked_table,
-                               upscaling="coherence")
     with pytest.raises(ValueError, match="'uncorrelated' or 'coherence'"):
         basalseis.infer_regime(observed, fmean, diameter=0.005, table=locked_table, upscaling="tsai")
 
@@ -419,6 +416,41 @@ def test_from_trace_uses_lambda_with_the_normal_stress(table, green):
         widths.append([np.log10(e.interval[1] / e.interval[0]) for e in (shape, both)])
     shape_width, both_width = np.mean(widths, axis=0)
     assert both_width < shape_width
+
+
+def test_from_trace_compares_lambda_through_the_coherence_model(locked_table, green):
+    """from_trace(upscaling='coherence') on the rows whose tiles move as one: a field
+    footprint of 100 plates carries none of their plate-wide coherence, so it is 1600
+    independent tiles, S = 1600 / 16^2 S_run = 6.25 S_run (the trace below). The band's gain
+    is the whole-record one, 1/16; the estimate is the one the run's own plate gives (the
+    recovered PSD differs by the factor 6.25 the gain removes), within 2x of the run's I (the
+    band's sampling error, as test_from_trace_uses_lambda_with_the_normal_stress); P_sc's
+    does not agree with it."""
+    plate = (8 * 0.005) ** 2
+    tau = spectra.particle_timescale(0.005, 2e8 * 0.005, RHO)
+    np.testing.assert_allclose(inverse._coherence_gain(locked_table, 100 * plate, (5.0, 100.0), tau), 1 / 16,
+                               rtol=1e-6)
+    target = 3e-2
+    ds = run(target, 7)
+    mean = float(ds["force_y"].mean())
+    field = ds.assign(force_y=100 * mean + 2.5 * (ds["force_y"] - mean))
+    st, inv = _trace(field, green)
+    with pytest.warns(upscale.CoherenceExtrapolationWarning):
+        coh = inverse.from_trace(st, inv, green, 100 * plate, 0.005, band=(5.0, 100.0), table=locked_table,
+                                 normal_stress=P, upscaling="coherence")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", upscale.UncorrelatedForcingWarning)
+        sc = inverse.from_trace(st, inv, green, 100 * plate, 0.005, band=(5.0, 100.0), table=locked_table,
+                                normal_stress=P)
+    st1, inv1 = _trace(ds, green)  # the run's own plate: nothing to carry
+    one = inverse.from_trace(st1, inv1, green, plate, 0.005, band=(5.0, 100.0), table=locked_table,
+                             normal_stress=P)
+    assert coh.metrics == ("fluctuation", "mean_frequency")
+    assert coh.inertial_number == pytest.approx(one.inertial_number, rel=1e-3)
+    assert factor(coh.inertial_number, target) < 2.0
+    assert coh.psd.attrs["uncorrelated_forcing_assumption"] == "violated"
+    assert not any("approximation" in note for note in coh.notes)
+    assert factor(sc.inertial_number, coh.inertial_number) > 1.3 or sc.outside_table
 
 
 def test_from_trace_bad_input(table, green):

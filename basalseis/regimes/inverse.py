@@ -249,28 +249,40 @@ def _table_metrics(table, band, timescale):
                 errors)
 
 
-def _coherence_gain(table, footprint_area):
-    """Per row, G = Lambda(footprint) A / (Lambda_row A_plate): the row's binned PSD over its Lambda
-    band carried to ``footprint_area`` (m^2) by its coherence model (``upscale.scale_psd``,
-    ``method="coherence"``: free surface over the plate under its lid), over the same PSD
-    carried by P_sc. NaN for a row without a model."""
+def _coherence_gain(table, footprint_area, band=None, timescale=None):
+    """Per row, G = Lambda(footprint) A / (Lambda_row A_plate): the row's binned PSD carried to
+    ``footprint_area`` (m^2) by its coherence model (``upscale.scale_psd``, ``method="coherence"``:
+    free surface over the plate under its lid), over the same PSD carried by P_sc; over the
+    row's Lambda band (from its f_min), or over ``band`` (Hz, in f tau_p for ``timescale``, as
+    :func:`basalseis.regimes.table.band_metrics` weighs it). NaN for a row without a model."""
     f = table["frequency"].values
     upper = table["frequency_upper"].values
-    gain = np.full(table.sizes["run"], np.nan)
-    for i in range(table.sizes["run"]):
+    n = table.sizes["run"]
+    gain = np.full(n, np.nan)
+    scaled_psd = np.full(table["psd"].shape, np.nan)
+    for i in range(n):
         if not np.isfinite(table["coherence_plate"].values[i]).any():
             continue
         model = regime_table.coherence_model(table, i)
         plate = float(table["plate_area"].values[i])
-        fmin = float(table["fluctuation_fmin"].values[i])
         psd = table["psd"].values[i]
         width = table["psd_bandwidth"].values[i]
-        use = np.isfinite(psd) & (width > 0) & (upper > fmin)
+        use = np.isfinite(psd) & (width > 0)
+        if band is None:
+            use &= upper > float(table["fluctuation_fmin"].values[i])
         power = xr.DataArray(np.where(use, psd, 0.0), dims="frequency", coords={"frequency": f},
                              attrs={"inertial_number": float(table["inertial_number"].values[i])})
         scaled = upscale.scale_psd(power, plate, footprint_area, method="coherence", model=model)
-        total = float(np.sum(power.values * width))
-        gain[i] = float(np.sum(scaled.values * width)) * plate / footprint_area / total if total > 0 else np.nan
+        scaled_psd[i] = np.where(use, scaled.values * plate / footprint_area, np.nan)
+        if band is None:
+            total = float(np.sum(power.values * width))
+            gain[i] = float(np.nansum(scaled_psd[i] * width)) / total if total > 0 else np.nan
+    if band is not None:
+        carried = table.assign(psd=(table["psd"].dims, scaled_psd))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            gain = (regime_table.band_metrics(carried, band, timescale=timescale)["fluctuation"].values
+                    / regime_table.band_metrics(table, band, timescale=timescale)["fluctuation"].values)
+        gain[~np.isfinite(table["coherence_plate"].values).any(axis=1)] = np.nan
     return gain
 
 
@@ -377,9 +389,12 @@ def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, 
         integrated over the row's Lambda band and divided by the footprint's
         squared mean force. So a row's Lambda A / d^2 becomes
         Lambda_row A_plate / d^2 times G = sum P g df (A_plate / A) / sum P df,
-        G = 1 for uncorrelated forcing. Rows without a model are left out of the
-        Lambda trend (a note says how many). Needs ``band`` None; a footprint
-        larger than the row's plate issues ``CoherenceExtrapolationWarning``.
+        G = 1 for uncorrelated forcing; with ``band``, over the band (weighted as
+        :func:`basalseis.regimes.table.band_metrics` weighs it). The gain
+        scales Lambda only: f_mean is compared as it is (the gain is one value
+        per half-decade). Rows without a model are left out of the Lambda
+        trend (a note says how many). A footprint larger than the row's plate
+        issues ``CoherenceExtrapolationWarning``.
     level : float
         Probability of the credible interval, in (0, 1); default 0.68.
     max_interval : float
@@ -444,9 +459,6 @@ def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, 
     if upscaling not in ("uncorrelated", "coherence"):
         raise ValueError(f"upscaling must be 'uncorrelated' or 'coherence'; got {upscaling!r}")
     if upscaling == "coherence":
-        if band is not None:
-            raise ValueError("upscaling='coherence' carries the whole Lambda band (from the row's f_min to "
-                             "Nyquist) to the footprint; give band=None")
         if "coherence_plate" not in tab:
             raise ValueError("upscaling='coherence' needs a table with a coherence model per row: "
                              "regimes.table.build_table(runs, coherence=True) from runs with force tiles; "
@@ -475,10 +487,9 @@ def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, 
     # a metric given but unusable (NaN or <= 0) while the other one is usable
     lost_lam = (fluctuation is not None) & ~np.isfinite(obs_lam) & np.isfinite(obs_f)
     lost_f = (mean_frequency is not None) & ~np.isfinite(obs_f) & np.isfinite(obs_lam)
-    if upscaling == "coherence":
-        groups = [np.flatnonzero(a == value) for value in np.unique(a)]
-    else:
-        groups = [np.arange(n)] if band is None else [np.flatnonzero(tau == t) for t in np.unique(tau)]
+    groups = [np.arange(n)] if band is None else [np.flatnonzero(tau == t) for t in np.unique(tau)]
+    if upscaling == "coherence":  # the rows' Lambda depends on the footprint too
+        groups = [g[a[g] == value] for g in groups for value in np.unique(a[g])]
     without_model = 0
     for idx in groups:
         idx = idx[~missing[idx]]
@@ -486,7 +497,7 @@ def infer_regime(fluctuation=None, mean_frequency=None, diameter=None, kn=None, 
             continue
         rows_x, rows_lam, rows_f, rows_err = _table_metrics(tab, band, None if band is None else tau[idx[0]])
         if upscaling == "coherence":
-            gain = _coherence_gain(tab, float(a[idx[0]]))
+            gain = _coherence_gain(tab, float(a[idx[0]]), band, None if band is None else tau[idx[0]])
             without_model = int(np.sum(~np.isfinite(gain) & np.isfinite(rows_lam)))
             rows_lam = rows_lam + np.log10(gain)
         finite = np.isfinite(rows_x) & (np.isfinite(rows_lam) | np.isfinite(rows_f))
@@ -650,7 +661,7 @@ def _check_rates(trace, inventory, resp):
 
 def from_trace(stream, inventory, green, footprint_area, diameter, band=None, *, kn=None, density=1050.0,
                normal_stress=None, table=None, scene="shear_cell", fluid=None, water_level=1e-3, window="hann",
-               level=0.68, max_interval=0.5):
+               level=0.68, max_interval=0.5, upscaling="uncorrelated"):
     """Inertial number and regime of a flow from a seismogram.
 
     1. Deconvolve: with Y the windowed spectrum of the vertical trace and
@@ -714,6 +725,11 @@ def from_trace(stream, inventory, green, footprint_area, diameter, band=None, *,
         Data window of the spectrum (:func:`scipy.signal.get_window`); default Hann.
     level, max_interval : float
         As in :func:`infer_regime`.
+    upscaling : {"uncorrelated", "coherence"}
+        As in :func:`infer_regime`: ``"coherence"`` compares the band's Lambda
+        through each row's coherence model instead of step 2's P_sc (the
+        recovered PSD in ``psd`` is still the footprint's times A_plate /
+        footprint_area); f_mean does not depend on it.
 
     Returns
     -------
@@ -785,12 +801,21 @@ def from_trace(stream, inventory, green, footprint_area, diameter, band=None, *,
     metrics = regime_table.band_metrics(row, band)
     errors = np.nan_to_num([float(metrics["fluctuation_error"][0]), float(metrics["mean_frequency_error"][0])],
                            nan=0.0, posinf=0.0)  # no power in the band: the metric is NaN, flagged missing
+    # Lambda of the plate-scaled PSD is the footprint's Lambda times footprint / plate, which
+    # upscaling="coherence" compares at the footprint itself
+    lam = float(metrics["fluctuation"][0]) if normal_stress is not None else None
+    coherent = upscaling == "coherence"
     estimate = infer_regime(
-        fluctuation=float(metrics["fluctuation"][0]) if normal_stress is not None else None,
+        fluctuation=lam * plate / footprint if coherent and lam is not None else lam,
         mean_frequency=float(metrics["mean_frequency"][0]), diameter=d, kn=kn, density=density, band=band,
-        table=tab, scene=scene, fluid=fluid, level=level, max_interval=max_interval, uncertainty=errors)
-    assumption = upscale.forcing_assumption(estimate.inertial_number if np.isfinite(estimate.inertial_number)
-                                            else None, stacklevel=2)
+        table=tab, scene=scene, fluid=fluid, level=level, max_interval=max_interval, uncertainty=errors,
+        footprint_area=footprint if coherent else None, upscaling=upscaling)
+    if coherent:  # P_sc not used: no warning, the status as scale_psd(method="coherence") records it
+        assumption = upscale.assumption_status(estimate.inertial_number if np.isfinite(estimate.inertial_number)
+                                               else None)
+    else:
+        assumption = upscale.forcing_assumption(estimate.inertial_number if np.isfinite(estimate.inertial_number)
+                                                else None, stacklevel=2)
     keep = (up > band[0]) & (low < band[1]) & (bandwidth > 0)
     psd = xr.DataArray(binned[keep], dims="frequency", coords={"frequency": tab["frequency"].values[keep]},
                        name="force_psd", attrs={"units": spectra.PSD_UNITS, "long_name": (
@@ -802,7 +827,7 @@ def from_trace(stream, inventory, green, footprint_area, diameter, band=None, *,
     if weak.mean() > 0.1:
         notes.append(f"the water level limits the deconvolution over {100 * weak.mean():.0f} % of the band: "
                      f"the instrument and path hardly pass it; the force there is underestimated.")
-    if assumption == "violated":
+    if assumption == "violated" and not coherent:
         notes.append(f"At I <= {upscale.CORRELATED_UP_TO_INERTIAL_NUMBER} basal forces are correlated in space "
                      "(measured on every plate up to that I; the seed: below 0.1), so scaling the footprint's PSD "
                      "to the plate by area is an approximation (an UncorrelatedForcingWarning was issued, with "
