@@ -706,3 +706,33 @@ def test_the_table_stores_each_rows_coherence_model_without_loss(tmp_path):
         nearest = stored["plate_coherence"] + stored["bed_coherence"] * np.exp(
             -stored.attrs["tile_length_x"] / stored["correlation_length_x"])
         np.testing.assert_allclose(nearest.where(stored["frequency"] > 3.0, drop=True), 0.3, atol=0.1)
+
+
+def test_field_force_through_the_coherence_removes_the_lids_plate_wide_part():
+    """field_force(upscaling='coherence') on a plate whose 16 tiles move as one (c = 1): a
+    field footprint of 100 plates has none of that coherence (free surface), so its PSD is
+    1600 S_tile = 6.25 S_plate against P_sc's 100 S_plate. Same seed, same phases: the
+    fluctuation is P_sc's times sqrt(6.25 / 100) = 1/4 at every frequency, to rounding. The
+    mean is scaled as before; 'sum' is refused (P_sc by construction)."""
+    rng = np.random.default_rng(5)
+    n = 2**13
+    plate = 20.0 + ar1(n, 0.9, rng)
+    tiles = np.broadcast_to((plate / 16.0)[:, None, None], (n, 4, 4)).copy()
+    ds = make_run(plate, tiles=tiles, inertial_number=0.05)
+    with pytest.warns(UncorrelatedForcingWarning):
+        sc = upscale.field_force(ds, 100 * PLATE, seed=3, method="synthesis")
+    with pytest.warns(upscale.CoherenceExtrapolationWarning):
+        coh = upscale.field_force(ds, 100 * PLATE, seed=3, upscaling="coherence")
+    assert coh.attrs["method"] == "synthesis" and coh.attrs["upscaling"] == "coherence"
+    assert coh.attrs["uncorrelated_forcing_assumption"] == "violated"
+    mean = 100 * float(np.mean(plate))
+    np.testing.assert_allclose(coh.values - mean, (sc.values - mean) / 4, rtol=1e-6, atol=1e-9 * mean)
+    model = upscale.fit_coherence(upscale.tile_coherence(ds))
+    with pytest.warns(upscale.CoherenceExtrapolationWarning):
+        alone = upscale.field_force(ds.drop_vars("force_tiles"), 100 * PLATE, seed=3, upscaling="coherence",
+                                    model=model)
+    np.testing.assert_allclose(alone.values, coh.values, rtol=1e-6)
+    with pytest.raises(ValueError, match="P_sc by construction"):
+        upscale.field_force(ds, 100 * PLATE, upscaling="coherence", method="sum")
+    with pytest.raises(ValueError, match="force_tiles"):
+        upscale.field_force(ds.drop_vars("force_tiles"), 100 * PLATE, upscaling="coherence")

@@ -326,7 +326,8 @@ def _random_phase(power, nperseg, fs, rng):
     return scipy.fft.irfft(coeff, n=nperseg)
 
 
-def field_force(ds, footprint_area, seed=0, *, duration=None, method="auto", component="force_y"):
+def field_force(ds, footprint_area, seed=0, *, duration=None, method="auto", component="force_y",
+                upscaling="uncorrelated", coherence=None, model=None):
     r"""Field-scale force time series for a footprint, built from plate records.
 
     The footprint holds M = footprint_area / plate_area plates. Its force is
@@ -376,6 +377,19 @@ def field_force(ds, footprint_area, seed=0, *, duration=None, method="auto", com
         How the fluctuation is built; see above.
     component : str
         Force variable; default ``"force_y"`` (``"x"``/``"y"``/``"z"`` abbreviate).
+    upscaling : {"uncorrelated", "coherence"}
+        ``"uncorrelated"`` (default): the fluctuation's PSD is M P(f), as
+        above. ``"coherence"``: it is P(f) times the gain of
+        :func:`scale_psd` (``method="coherence"``), S_A / S_plate, the
+        footprint with a free surface over the plate under its lid, from the
+        measured coherence; only ``"synthesis"`` can give it (``"auto"``
+        picks it; a sum of independent segments is P_sc by construction).
+    coherence : xarray.Dataset, optional
+        :func:`tile_coherence` of the run (``"coherence"`` only); default
+        computed from the first run's ``force_tiles``, unless ``model`` is given.
+    model : xarray.Dataset, optional
+        :func:`fit_coherence` of it, or a regime-table row's
+        (:func:`basalseis.regimes.table.coherence_model`) given alone.
 
     Returns
     -------
@@ -390,8 +404,11 @@ def field_force(ds, footprint_area, seed=0, *, duration=None, method="auto", com
     Warns
     -----
     UncorrelatedForcingWarning
-        When the runs' ``attrs["inertial_number"]`` is at or below
-        :data:`CORRELATED_UP_TO_INERTIAL_NUMBER` (0.26).
+        With ``upscaling="uncorrelated"``, when the runs' ``attrs["inertial_number"]``
+        is at or below :data:`CORRELATED_UP_TO_INERTIAL_NUMBER` (0.26).
+    CoherenceExtrapolationWarning
+        With ``upscaling="coherence"``, when the footprint is larger than the
+        plate that measured the coherence.
 
     Raises
     ------
@@ -417,6 +434,20 @@ def field_force(ds, footprint_area, seed=0, *, duration=None, method="auto", com
     _warn_smaller_than_plate(ap, a0, stacklevel=2)
     if method not in ("auto", "sum", "synthesis"):
         raise ValueError(f"method must be 'auto', 'sum' or 'synthesis'; got {method!r}")
+    if upscaling not in ("uncorrelated", "coherence"):
+        raise ValueError(f"upscaling must be 'uncorrelated' or 'coherence'; got {upscaling!r}")
+    coherent = upscaling == "coherence"
+    if coherent:
+        if method == "sum":
+            raise ValueError("method='sum' adds independent segments, which is P_sc by construction; use "
+                             "method='synthesis' (or 'auto') with upscaling='coherence'")
+        method = "synthesis"
+        if coherence is None and model is None:
+            if "force_tiles" not in runs[0]:
+                raise ValueError("upscaling='coherence' needs the run's force_tiles, coherence= "
+                                 "(upscale.tile_coherence) or model= (upscale.fit_coherence, or "
+                                 "regimes.table.coherence_model of a table row)")
+            coherence = tile_coherence(runs[0], component)
     plates = [records.force_series(d, fs, component, name="ds")[0] for d in runs]
     shortest = min(r.size for r in plates)
     if duration is None:
@@ -440,7 +471,10 @@ def field_force(ds, footprint_area, seed=0, *, duration=None, method="auto", com
             f"footprint_area: method='sum' needs {needed} independent segments of {nperseg / fs:g} s but the "
             f"runs hold {available}; shorten duration, add runs or use method='synthesis'"
         )
-    status = forcing_assumption(_inertial_number(runs), area_ratio=ratio)
+    if coherent:  # P_sc not used: no warning, the status as scale_psd(method="coherence") records it
+        status = assumption_status(_inertial_number(runs))
+    else:
+        status = forcing_assumption(_inertial_number(runs), area_ratio=ratio)
     rng = np.random.default_rng(seed)
     total = np.concatenate(plates)
     mean = float(np.mean(total))
@@ -452,7 +486,13 @@ def field_force(ds, footprint_area, seed=0, *, duration=None, method="auto", com
         used = needed
     else:
         _, p = spectra.one_sided_periodogram(segments - segments.mean(axis=1, keepdims=True), fs, np.ones(nperseg))
-        target = ratio * p.mean(axis=0)
+        if coherent:
+            freq = np.arange(p.shape[1]) * fs / nperseg
+            plate_psd = xr.DataArray(p.mean(axis=0), dims="frequency", coords={"frequency": freq},
+                                     attrs={"inertial_number": _inertial_number(runs)})
+            target = scale_psd(plate_psd, a0, ap, method="coherence", coherence=coherence, model=model).values
+        else:
+            target = ratio * p.mean(axis=0)
         fluct = _random_phase(target, nperseg, fs, rng)
         used = available
     letter = records.component_letter(component)
@@ -471,9 +511,11 @@ def field_force(ds, footprint_area, seed=0, *, duration=None, method="auto", com
             "method": method,
             "n_realisations": int(used),
             "uncorrelated_forcing_assumption": status,
+            "upscaling": upscaling,
             "history": (
                 f"basalseis.analysis.upscale.field_force(method={method!r}, seed={seed!r}): mean x {ratio:g}, "
-                f"fluctuation PSD x {ratio:g} (Eq. P_sc of Zrelak, Breard & Dufek)"
+                + ("fluctuation PSD x the coherence gain S_A / S_plate (scale_psd(method='coherence'))"
+                   if coherent else f"fluctuation PSD x {ratio:g} (Eq. P_sc of Zrelak, Breard & Dufek)")
             ),
         },
     )
