@@ -305,7 +305,6 @@ def _synth(args):
     """Synthetic seismogram of a run file: miniSEED, StationXML and a spectrogram PNG."""
     import os
     import warnings
-    from pathlib import Path
 
     import xarray as xr
 
@@ -332,13 +331,14 @@ def _synth(args):
             present = [c for c in ("x", "y", "z") if f"force_{c}" in ds.data_vars]
             with warnings.catch_warnings():
                 warnings.simplefilter("default")  # say once if I <= 0.26 makes the scaling doubtful
-                fields = {"force_y": field_force(ds, args.footprint, seed=args.seed, component="y")}
+                fields = {"force_y": field_force(ds, args.footprint, seed=args.seed, component="y",
+                                                 upscaling=args.upscaling)}
                 # "sum" draws the same segments for every component (they stay coherent); random-phase
                 # "synthesis" gets its own phases per component, so the components are independent
                 offset = 1 if fields["force_y"].attrs["method"] == "synthesis" else 0
                 for k, c in enumerate(c for c in present if c != "y"):
                     fields[f"force_{c}"] = field_force(ds, args.footprint, seed=args.seed + offset * (k + 1),
-                                                       component=c)
+                                                       component=c, upscaling=args.upscaling)
             force = xr.Dataset(fields, attrs={"sampling_rate": float(sampling_rate_of(ds.attrs))})
         from .seismic.green import RayleighGreen
 
@@ -359,7 +359,8 @@ def _synth(args):
     _write_station_files(args, "synth", out, paths, st, inv, trace_spectrogram(st))
     seed_unit = st[0].stats.basalseis["units"]
     unit = {"M/S": "m/s", "M": "m", "M/S**2": "m/s^2", "COUNTS": "counts"}.get(seed_unit, seed_unit)
-    area = f"{args.footprint:g} m^2 footprint" if args.footprint is not None else "the plate as recorded"
+    area = (f"{args.footprint:g} m^2 footprint ({args.upscaling})" if args.footprint is not None
+            else "the plate as recorded")
     print(f"basalseis synth: {args.run}, {area}, {type(green).__name__} at {args.distance:g} m, "
           f"sensor {args.sensor}, {rate:g} Hz")
     for tr in st:
@@ -415,7 +416,6 @@ def _passing(args):
     """A flow front passing a station: miniSEED, StationXML and a spectrogram figure (basalseis.seismic.channel)."""
     import os
     import warnings
-    from pathlib import Path
 
     import numpy as np
 
@@ -536,6 +536,10 @@ def _parser():
     synth.add_argument("--footprint", type=_positive_float, metavar="M2",
                        help="upscale the plate to a footprint of this area [m^2] (basalseis.analysis.upscale."
                             "field_force); default: the plate as recorded")
+    synth.add_argument("--upscaling", choices=("uncorrelated", "coherence"), default="uncorrelated",
+                       help="how --footprint scales the force PSD: the seed's Eq. P_sc (uncorrelated, the "
+                            "default) or the run's measured tile coherence with the lid's plate-wide part "
+                            "removed (coherence; needs force_tiles in the run)")
     synth.add_argument("--output", choices=("VEL", "DISP", "ACC", "COUNTS"), default="VEL",
                        help="ground velocity [m/s] (default), displacement [m], acceleration [m/s^2], "
                             "or the sensor's output (COUNTS; volts without --digitizer-gain)")

@@ -478,6 +478,38 @@ def test_cli_synth_writes_miniseed_stationxml_and_png(tmp_path, capsys):
     assert "XX.BSL01..CHZ" in capsys.readouterr().out
 
 
+def test_cli_synth_upscales_through_the_coherence_of_the_runs_tiles(tmp_path, capsys):
+    """--upscaling coherence: the footprint's force from the run's tile coherence (a plate whose
+    16 tiles move as one: the field footprint keeps none of it, so its velocity is P_sc's times
+    sqrt(6.25 / 100) = 1/4 with the same phases); without tiles it says what it needs."""
+    from basalseis.cli import main
+
+    ds = make_run(n=100000, fs=100e3, inertial_number=0.05)
+    n = ds.sizes["time"]
+    tiles = np.zeros((n, 3, 4, 4))
+    for k, c in enumerate("xyz"):
+        tiles[:, k] = ds[f"force_{c}"].values[:, None, None] / 16.0
+    path, bare = tmp_path / "run.nc", tmp_path / "bare.nc"
+    ds.to_netcdf(bare)
+    ds.assign(force_tiles=(("time", "component", "tile_x", "tile_z"), tiles)).assign_coords(
+        component=["x", "y", "z"]).to_netcdf(path)
+    traces = {}
+    for upscaling in ("uncorrelated", "coherence"):
+        out = tmp_path / upscaling
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            assert main(["synth", str(path), "--distance", "100", "--sensor", "none", "--footprint", "4",
+                         "--upscaling", upscaling, "-o", str(out)]) == 0
+        traces[upscaling] = read(str(out / "XX.BSL01.mseed"))[0].data
+    assert "(coherence)" in capsys.readouterr().out
+    np.testing.assert_allclose(traces["coherence"], traces["uncorrelated"] / 4,
+                               atol=1e-6 * np.abs(traces["uncorrelated"]).max())
+    with pytest.raises(SystemExit) as exit_info:
+        main(["synth", str(bare), "--distance", "100", "--footprint", "4", "--upscaling", "coherence",
+              "-o", str(tmp_path / "bare")])
+    assert exit_info.value.code == 2 and "force_tiles" in capsys.readouterr().err
+
+
 @pytest.mark.skipif(not HAS_GREEN, reason="basalseis.seismic.green is not written yet")
 def test_rayleigh_green_radial_leads_vertical_in_every_channel():
     # RayleighGreen: R / Z = i * ellipticity whatever the force; synthesize keeps that bin by bin. Channel T
