@@ -346,15 +346,18 @@ def _pair_chunk_for(frictional):
             fxi += fx
             fyi += fy
             fzi += fz
-            _subtract(f, fhalo, j, slots, fx, fy, fz)
             if frictional:
                 txi += ri * cx
                 tyi += ri * cy
                 tzi += ri * cz
-                _add_scaled(tq, thalo, j, slots, rj, cx, cy, cz)
-        _add(f, fhalo, i, slots, fxi, fyi, fzi)
+                # one branch for both arrays: fewer branch sites to compile
+                _subtract_add_scaled(f, fhalo, tq, thalo, j, slots, fx, fy, fz, rj, cx, cy, cz)
+            else:
+                _subtract(f, fhalo, j, slots, fx, fy, fz)
         if frictional:
-            _add(tq, thalo, i, slots, txi, tyi, tzi)
+            _add_both(f, fhalo, tq, thalo, i, slots, fxi, fyi, fzi, txi, tyi, tzi)
+        else:
+            _add(f, fhalo, i, slots, fxi, fyi, fzi)
 
     @njit(**KERNEL)
     def _pair_chunk(c, x, v, w, acc, radius, invm, start, nbr, hist, touch, rows, f, tq, fhalo,
@@ -430,6 +433,50 @@ def _subtract(direct, halo, j, slots, a0, a1, a2):
         halo[r, 0] -= a0
         halo[r, 1] -= a1
         halo[r, 2] -= a2
+
+
+@njit(**KERNEL)
+def _subtract_add_scaled(f, fhalo, tq, thalo, j, slots, a0, a1, a2, s, b0, b1, b2):
+    """:func:`_subtract` of (a0, a1, a2) from ``f`` and :func:`_add_scaled` of s (b0, b1, b2)
+    to ``tq`` for particle ``j``, under one branch (the same operations, so the same bits)."""
+    lo, base, offset = slots
+    if j >= lo:
+        f[j, 0] -= a0
+        f[j, 1] -= a1
+        f[j, 2] -= a2
+        tq[j, 0] += s * b0
+        tq[j, 1] += s * b1
+        tq[j, 2] += s * b2
+    else:
+        r = offset + (j - base)
+        fhalo[r, 0] -= a0
+        fhalo[r, 1] -= a1
+        fhalo[r, 2] -= a2
+        thalo[r, 0] += s * b0
+        thalo[r, 1] += s * b1
+        thalo[r, 2] += s * b2
+
+
+@njit(**KERNEL)
+def _add_both(f, fhalo, tq, thalo, i, slots, a0, a1, a2, b0, b1, b2):
+    """:func:`_add` of (a0, a1, a2) to ``f`` and of (b0, b1, b2) to ``tq`` for particle ``i``,
+    under one branch."""
+    lo, base, offset = slots
+    if i >= lo:
+        f[i, 0] += a0
+        f[i, 1] += a1
+        f[i, 2] += a2
+        tq[i, 0] += b0
+        tq[i, 1] += b1
+        tq[i, 2] += b2
+    else:
+        r = offset + (i - base)
+        fhalo[r, 0] += a0
+        fhalo[r, 1] += a1
+        fhalo[r, 2] += a2
+        thalo[r, 0] += b0
+        thalo[r, 1] += b1
+        thalo[r, 2] += b2
 
 
 @njit(**KERNEL)
