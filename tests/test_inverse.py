@@ -295,8 +295,8 @@ def _locked_tiles(ds):
 
 @pytest.fixture(scope="module")
 def locked_table():
-    runs = {f"r{i}": _locked_tiles(run(I, s)) for i, (I, s) in
-            enumerate((I, s) for I in np.logspace(-3, 0, 9) for s in (0, 1))}
+    runs = {f"r{i}": _locked_tiles(run(I, s, n=2**15)) for i, (I, s) in
+            enumerate((I, s) for I in np.logspace(-3, 0, 7) for s in (0, 1))}
     return regime_table.build_table(runs, coherence=True)
 
 

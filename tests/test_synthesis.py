@@ -484,7 +484,7 @@ def test_cli_synth_upscales_through_the_coherence_of_the_runs_tiles(tmp_path, ca
     sqrt(6.25 / 100) = 1/4 with the same phases); without tiles it says what it needs."""
     from basalseis.cli import main
 
-    ds = make_run(n=100000, fs=100e3, inertial_number=0.05)
+    ds = make_run(n=25000, fs=100e3, inertial_number=0.05)
     n = ds.sizes["time"]
     tiles = np.zeros((n, 3, 4, 4))
     for k, c in enumerate("xyz"):

@@ -70,7 +70,7 @@ SEED_CORRELATED_BELOW_INERTIAL_NUMBER = 0.1
 #: Highest inertial number at which basalseis has measured the coherence of the
 #: basal force (the 8 d and 16 d plates of the cell-size campaign at
 #: coarse-grained I = 0.26; docs/validation/upscaling.md). On every plate
-#: measured, I = 0.010-0.26, Lambda A grows with the sub-plate's area where
+#: measured, I = 0.006-0.26, Lambda A grows with the sub-plate's area where
 #: Eq. P_sc holds it constant, so the assumption fails up to here, above the
 #: seed's 0.1. Above it nothing is measured: the seed says P_sc holds.
 CORRELATED_UP_TO_INERTIAL_NUMBER = 0.26
@@ -79,9 +79,9 @@ CORRELATED_UP_TO_INERTIAL_NUMBER = 0.26
 #: surface: the lid's plate-wide part removed), from the 40 d x 40 d plates of
 #: docs/validation/upscaling.md; quoted by the warning.
 MEASURED_UNDERESTIMATE = (
-    "on the 40 d x 40 d plates a field footprint's PSD is A_c / A_tile = 4-16x P_sc's at 100 Hz-3.16 kHz at "
-    "I ~ 0.21 and 8-46x at 316 Hz-3.16 kHz at I = 0.08 (lower limits: the correlation lengths grew with the "
-    "plate), 1.0-1.3x outside that band")
+    "on the 40 d x 40 d plates (two seeds each) a field footprint's PSD is A_c / A_tile = 4-16x P_sc's at "
+    "100 Hz-3.16 kHz at I ~ 0.21, 7.5-46x at 316 Hz-3.16 kHz at I ~ 0.08 and 18-63x there at I ~ 0.02 "
+    "(lower limits: the correlation lengths grew with the plate), 1.0-1.7x outside those bands")
 
 
 class UncorrelatedForcingWarning(UserWarning):
@@ -150,7 +150,7 @@ def forcing_assumption(inertial_number, *, area_ratio=None, stacklevel=3):
         warnings.warn(
             UncorrelatedForcingWarning(
                 f"inertial_number {value:.3g} <= {CORRELATED_UP_TO_INERTIAL_NUMBER} ({below}): basal forces are "
-                f"correlated in space on every plate measured (I = 0.010-{CORRELATED_UP_TO_INERTIAL_NUMBER}), so "
+                f"correlated in space on every plate measured (I = 0.006-{CORRELATED_UP_TO_INERTIAL_NUMBER}), so "
                 f"scaling fluctuation power with area (Eq. P_sc) underestimates the footprint's PSD: "
                 f"{MEASURED_UNDERESTIMATE} (docs/validation/upscaling.md).{extent}"
             ),
