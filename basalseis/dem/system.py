@@ -1043,7 +1043,7 @@ class System:
 
     def _acc_scratch(self):
         """The (N, 6) scratch of the accelerations a run predicts with, kept between
-        runs: allocating it per run added 48 B per particle to the peak."""
+        runs rather than allocated by every run and every force evaluation."""
         if self._acc.shape[0] != self.n_particles:
             self._acc = np.empty((self.n_particles, 6))
         return self._acc

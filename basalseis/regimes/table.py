@@ -507,8 +507,7 @@ def _row_coherence(ds, rid, component, segment):
         return None
     coh = upscale.tile_coherence(ds, component, segment_duration=segment)
     model = upscale.fit_coherence(coh, bins_per_decade=COHERENCE_BANDS_PER_DECADE)
-    axis = {"force_x": "x", "force_y": "y", "force_z": "z"}.get(component, component)
-    tiles = ds["force_tiles"].sel(component=axis)
+    tiles = ds["force_tiles"].sel(component=records.component_letter(component))
     mean = float(tiles.mean())
     if not mean > 0:
         raise ValueError(f"run {rid}: the mean tile force of {component} is {mean:g} N; it must be > 0")
