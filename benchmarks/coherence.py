@@ -280,46 +280,57 @@ def tables(rows):
 
 
 def figure(rows, path):
+    """Two panels, coloured by I (one colour bar): Lambda A / d^2 against A on the
+    largest plates (one legend entry per run), and A_c(f) of a 4 m^2 field
+    footprint on every plate (line style by plate size)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
 
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.8))
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 5.0))
     order = sorted(rows, key=lambda r: r["I"])
-    cmap = plt.get_cmap("plasma")
-    markers = {8: "o", 16: "s", 24: "^", 40: "D"}
-    styles = {8: ":", 16: "-", 24: "-.", 40: "-"}
+    # plasma without its palest yellow, which vanishes on white
+    shown = matplotlib.colors.ListedColormap(plt.get_cmap("plasma")(np.linspace(0.0, 0.85, 256)))
     logs = np.log10([r["I"] for r in order])
-    span = max(logs.max() - logs.min(), 1e-9)
-    for r in order:
-        colour = cmap(0.85 * (np.log10(r["I"]) - logs.min()) / span)
-        marker = markers.get(r["size"], "v")
+    norm = matplotlib.colors.Normalize(logs.min(), max(logs.max(), logs.min() + 1e-9))
+
+    def colour(r):
+        return shown(norm(np.log10(r["I"])))
+
+    biggest = max(r["size"] for r in rows)
+    for r in (r for r in order if r["size"] == biggest):
         area = [s["area"] for s in r["sizes"]]
-        label = f"{r['size']} d, seed {r['seed']}, I = {r['I']:.3f}"
-        ax.plot(area, [s["measured"] for s in r["sizes"]], marker, color=colour, label=label, ls="none")
-        ax.plot(area, [s["model"] for s in r["sizes"]], "-", color=colour, lw=1)
-        ax.axhline(r["sizes"][0]["psc"], color=colour, ls=":", lw=0.8)
-        ax.plot(r["extrapolation_area"], r["extrapolation"][False], "--", color=colour, lw=0.8)
-        bx.semilogx(r["coh"]["frequency"].values, r["field_ac"], color=colour, label=label,
-                    ls=styles.get(r["size"], "--"), lw=2.0 if r["size"] > 8 else 1.0)
+        ax.plot(area, [s["measured"] for s in r["sizes"]], "o", color=colour(r), ls="none",
+                label=f"seed {r['seed']}, I = {r['I']:.3f}")
+        ax.plot(area, [s["model"] for s in r["sizes"]], "-", color=colour(r), lw=1.2)
+        ax.axhline(r["sizes"][0]["psc"], color=colour(r), ls=":", lw=0.9)
+        ax.plot(r["extrapolation_area"], r["extrapolation"][False], "--", color=colour(r), lw=0.9)
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("footprint area A / d^2 [1]")
     ax.set_ylabel("Lambda A / d^2 [1]")
-    ax.set_title("markers: measured; solid: coherence sum (lid); dotted: P_sc;\n"
-                 "dashed: field model (no lid), extrapolated", fontsize=9)
-    ax.legend(fontsize=7)
+    ax.set_title(f"{biggest} d plates. markers: measured; solid: coherence sum (lid);\n"
+                 "dotted: P_sc; dashed: field model (no lid), extrapolated", fontsize=9)
+    ax.legend(fontsize=7, loc="upper left", title="run", title_fontsize=7)
+    styles = {8: (":", 0.8), 16: ("-", 1.4), 24: ("-.", 1.4), 40: ("-", 2.6)}
+    for r in order:
+        ls, lw = styles.get(r["size"], ("--", 1.0))
+        bx.semilogx(r["coh"]["frequency"].values, r["field_ac"], color=colour(r), ls=ls, lw=lw)
+    bx.axhline(4.0, color="k", lw=0.6, ls=":")
     bx.set_xlim(10, 5e4)
     bx.set_yscale("log")
-    bx.axhline(4.0, color="k", lw=0.6, ls=":")
     bx.set_xlabel("frequency [Hz]")
     bx.set_ylabel("A_c of a 4 m^2 field footprint / d^2 [1]")
-    bx.set_title("effective correlation area, lid removed (thin dotted: 8 d plates; thick: 16 d;\n"
-                 "black dotted: one 2 d tile, P_sc)", fontsize=9)
-    bx.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    bx.set_title("effective correlation area, lid removed\n(black dotted: one 2 d tile, P_sc)", fontsize=9)
+    sizes = sorted({r["size"] for r in rows})
+    bx.legend([Line2D([], [], color="0.3", ls=styles.get(s, ("--", 1.0))[0], lw=styles.get(s, ("--", 1.0))[1])
+               for s in sizes], [f"{s} d plate" for s in sizes], fontsize=7, loc="upper right")
+    bar = fig.colorbar(matplotlib.cm.ScalarMappable(norm=norm, cmap=shown), ax=[ax, bx], pad=0.01,
+                       fraction=0.03)
+    bar.set_label("log10 I (coarse-grained) [1]")
+    fig.savefig(path, dpi=110, bbox_inches="tight")
 
 
 def main(argv=None):
