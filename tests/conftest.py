@@ -5,6 +5,13 @@ the mu(I) sweep) are skipped by the default ``pytest`` so that it stays
 within its budget of a few minutes on 2 cores; run them with
 ``pytest --runslow`` (or ``BASALSEIS_SLOW=1 pytest``).  CI runs them after
 the default suite (``.ci/run``).
+
+The suite runs in two pytest-xdist worker processes (``addopts`` in
+``pyproject.toml``), a module's tests in one worker, so a module-scoped
+fixture is built once.  Each worker compiles the kernels its tests call
+(the disk cache is shared, but two workers that start on an empty cache both
+compile the dry scene's kernels).  Tests must not share files outside
+``tmp_path``.
 """
 import os
 
