@@ -30,11 +30,21 @@ and writes ``docs/validation/upscaling.png`` (Lambda A against A: measured,
 P_sc and the model, with the field extrapolation; A_c(f) at 4 m^2).
 Files ending ``.partial.nc`` (runs in progress) are never opened; with a
 ``sweep.json`` beside them only runs marked finished are read.
+
+Each run's analysis (tens of seconds for an 8 d plate, several minutes for a 40 d one) is
+kept in ``--cache`` (default ``~/.cache/basalseis/coherence``), keyed by the run file (path,
+size, modification time), ``--segment``, ``--blocks`` and the source of the analysis and of
+the library modules it calls, and written as soon as the run is done: a rerun after new runs
+land, or after a stop, analyses only what is new. ``--no-cache`` analyses everything afresh.
 """
 import argparse
 import datetime
+import hashlib
+import inspect
 import json
 import math
+import os
+import pickle
 import platform
 import sys
 from pathlib import Path
@@ -51,6 +61,7 @@ from basalseis.analysis import records, rheology, upscale  # noqa: E402
 FIGURE = ROOT / "docs/validation/upscaling.png"
 BANDS = [(10 ** (k / 2), 10 ** ((k + 1) / 2)) for k in range(2, 8)]  # 10 Hz - 10 kHz, half decades
 FIELD_AREA = 4.0  # m^2, the issue's footprint
+CACHE = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "basalseis" / "coherence"
 
 
 def finished_runs(paths):
@@ -186,6 +197,34 @@ def analyse(path, segment, blocks):
     row["plate_psd"] = (fw, p_plate)
     row["plate_area"] = plate_area
     ds.close()
+    return row
+
+
+def _cache_key(path, segment, blocks):
+    """Hex digest naming one run's analysis: the file's identity and the code that analyses it."""
+    st = Path(path).stat()
+    h = hashlib.sha256()
+    h.update(f"{Path(path).resolve()}|{st.st_size}|{st.st_mtime_ns}|{segment!r}|{blocks!r}".encode())
+    h.update(inspect.getsource(analyse).encode())
+    for module in (records, rheology, upscale):
+        h.update(Path(module.__file__).read_bytes())
+    return h.hexdigest()[:32]
+
+
+def analyse_cached(path, segment, blocks, cache=CACHE):
+    """:func:`analyse` through the cache folder ``cache`` (None: no cache)."""
+    if cache is None:
+        return analyse(path, segment, blocks)
+    file = Path(cache) / f"{Path(path).stem}-{_cache_key(path, segment, blocks)}.pickle"
+    if file.exists():
+        with open(file, "rb") as fh:
+            return pickle.load(fh)
+    row = analyse(path, segment, blocks)
+    file.parent.mkdir(parents=True, exist_ok=True)
+    tmp = file.with_suffix(".tmp")
+    with open(tmp, "wb") as fh:
+        pickle.dump(row, fh, protocol=pickle.HIGHEST_PROTOCOL)
+    os.replace(tmp, file)
     return row
 
 
@@ -339,11 +378,18 @@ def main(argv=None):
     parser.add_argument("--segment", type=float, default=0.04, help="Welch segment (s); default 0.04")
     parser.add_argument("--blocks", type=int, default=5, help="record blocks for the errors; default 5")
     parser.add_argument("--figure", type=Path, default=FIGURE)
+    parser.add_argument("--cache", type=Path, default=CACHE,
+                        help=f"folder of the per-run analyses; default {CACHE}")
+    parser.add_argument("--no-cache", action="store_true", help="analyse every run afresh, keep nothing")
     args = parser.parse_args(argv)
     paths = finished_runs(args.stores)
     if not paths:
         parser.error("no finished run in the given stores")
-    rows = [analyse(p, args.segment, args.blocks) for p in paths]
+    cache = None if args.no_cache else args.cache
+    rows = []
+    for k, p in enumerate(paths, 1):
+        rows.append(analyse_cached(p, args.segment, args.blocks, cache))
+        print(f"coherence: {k} of {len(paths)} runs analysed ({p.name})", file=sys.stderr, flush=True)
     rows.sort(key=lambda r: (r["size"], r["I"], r["seed"]))
     print(tables(rows))
     figure(rows, args.figure)
