@@ -10,7 +10,7 @@ import :func:`clear_stale_caches` hashes every basalseis source that
 compiles kernels (this file and its flags included) and, when the
 hash differs from the one stamped in ``basalseis/__pycache__``, deletes the
 package's cached kernels (``*.nbi``/``*.nbc``), which then compile afresh
-(about a minute).  With ``NUMBA_CACHE_DIR`` set the caches live elsewhere
+(one to two minutes).  With ``NUMBA_CACHE_DIR`` set the caches live elsewhere
 and are not touched: clear them yourself after an upgrade.
 
 ``fastmath`` allows reassociation and contraction (fused multiply-add) but not
@@ -275,7 +275,7 @@ def compile_notice(dispatcher, label, stream=None, delay=None, interval=None):
     """Say on stderr that kernels are compiling while the first call of ``dispatcher`` runs.
 
     A first run after an install or an upgrade compiles the kernels its scene
-    calls for about a minute on 2 cores (benchmarks/README.md, "First compilation") and
+    calls for one to two minutes on 2 cores (benchmarks/README.md, "First compilation") and
     would look hung.  When ``dispatcher`` has no compiled signature in this
     process: if its cache index is missing, a one-line notice is printed at
     once; if it exists, only
@@ -304,7 +304,7 @@ def compile_notice(dispatcher, label, stream=None, delay=None, interval=None):
         if stop.wait(wait):
             return
         shown.append(True)
-        print(f"basalseis: compiling {label} (once after an install or upgrade: about a minute on 2 cores; "
+        print(f"basalseis: compiling {label} (once after an install or upgrade: 1-2 minutes on 2 cores; "
               f"cached for later runs) ...", file=stream, flush=True)
         while not stop.wait(interval):
             print(f"basalseis: ... still compiling ({time.monotonic() - start:.0f} s)", file=stream, flush=True)
