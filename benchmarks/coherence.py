@@ -39,6 +39,7 @@ land, or after a stop, analyses only what is new. ``--no-cache`` analyses everyt
 """
 import argparse
 import datetime
+import functools
 import hashlib
 import inspect
 import json
@@ -205,10 +206,18 @@ def _cache_key(path, segment, blocks):
     st = Path(path).stat()
     h = hashlib.sha256()
     h.update(f"{Path(path).resolve()}|{st.st_size}|{st.st_mtime_ns}|{segment!r}|{blocks!r}".encode())
-    h.update(inspect.getsource(analyse).encode())
+    h.update(_code_digest())
+    return h.hexdigest()[:32]
+
+
+@functools.lru_cache(maxsize=None)
+def _code_digest():
+    """Digest of :func:`analyse` and the library modules it calls, read once per process
+    (a file edited while a rerun goes on does not change that rerun's keys)."""
+    h = hashlib.sha256(inspect.getsource(analyse).encode())
     for module in (records, rheology, upscale):
         h.update(Path(module.__file__).read_bytes())
-    return h.hexdigest()[:32]
+    return h.digest()
 
 
 def analyse_cached(path, segment, blocks, cache=CACHE):

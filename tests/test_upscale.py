@@ -340,6 +340,43 @@ def exponential_correlation(nx, nz, lx, lz):
     return np.exp(-np.abs(ix[:, None] - ix[None, :]) / lx - np.abs(iz[:, None] - iz[None, :]) / lz)
 
 
+def _reference_csd(tiles, pairs, fs, nperseg, blocks):
+    """scipy.signal.csd of each tile pair (first, second), per block, mean over blocks and pairs:
+    Re part, 0 Hz dropped (what tile_coherence's cross_spectral_density holds)."""
+    n = tiles.shape[0] // blocks * blocks
+    x = tiles[:n].reshape(blocks, n // blocks, *tiles.shape[1:])
+    out = []
+    for (ia, ja), (ib, jb) in pairs:
+        f, c = scipy.signal.csd(x[:, :, ia, ja], x[:, :, ib, jb], fs=fs, window="hann", nperseg=nperseg,
+                                noverlap=nperseg // 2, detrend="constant", axis=-1)
+        out.append(c.real.mean(axis=0)[f > 0])
+    return np.mean(out, axis=0)
+
+
+@pytest.mark.parametrize("periodic", [True, False])
+def test_tile_cross_spectra_are_scipys_csd_of_each_pair(periodic):
+    """tile_coherence takes each tile's segment spectra once and multiplies them pair by
+    pair: its mean cross-spectral density at a separation, and the tile PSD, equal
+    scipy.signal.csd / welch of every pair at that separation, per block, to round-off
+    (1e-10 relative: the two differ only in the order of the operations)."""
+    n, nx, nz = 4096, 4, 3
+    rng = np.random.default_rng(41)
+    tiles = 5.0 + correlated_tiles(n, nx, nz, exponential_correlation(nx, nz, 1.5, 0.8), rng)
+    run = tile_run(tiles, size=(8, 6))
+    coh = upscale.tile_coherence(run, segment_duration=256 / FS, blocks=4, periodic=periodic)
+    cells = [(i, j) for i in range(nx) for j in range(nz)]
+    if periodic:  # separation (1, 1): offsets (+1, +1) and (+1, -1), minimum image
+        pairs = [((i, j), ((i + 1) % nx, (j + dz) % nz)) for i, j in cells for dz in (1, -1)]
+    else:
+        pairs = [((i, j), (i + 1, j + dz)) for i, j in cells for dz in (1, -1)
+                 if i + 1 < nx and 0 <= j + dz < nz]
+    expected = _reference_csd(tiles, pairs, FS, 256, 4)
+    got = coh["cross_spectral_density"].values[1, 1]
+    np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-10 * np.abs(expected).max())
+    auto = _reference_csd(tiles, [(c, c) for c in cells], FS, 256, 4)
+    np.testing.assert_allclose(coh["tile_psd"].values, auto, rtol=1e-10)
+
+
 def test_independent_tiles_have_zero_real_coherence_and_gamma2_bias_one_over_k():
     n, nper = 2**14, 256
     tiles = 7.0 + np.random.default_rng(30).normal(size=(n, 4, 4))

@@ -745,13 +745,24 @@ def _pair_views(x, kx, kz, periodic):
     return x[: nx - kx, -kz:], x[kx:, : nz + kz]
 
 
+def _periodic_blocks(nx, nz, kx, kz):
+    """Slices (rows, cols, rows_b, cols_b) of a periodic nx x nz grid: tile (i, j) of
+    ``grid[rows, cols]`` is paired with tile (i + kx, j + kz) (mod nx, nz) of
+    ``grid[rows_b, cols_b]``; the four cover the grid (some empty where kx or kz is 0)."""
+    for rows, rows_b in ((slice(0, nx - kx), slice(kx, nx)), (slice(nx - kx, nx), slice(0, kx))):
+        for cols, cols_b in ((slice(0, nz - kz), slice(kz, nz)), (slice(nz - kz, nz), slice(0, kz))):
+            yield rows, cols, rows_b, cols_b
+
+
 def tile_coherence(ds, component="force_y", segment_duration=None, *, overlap=0.5, window="hann",
                    periodic=None, blocks=None):
     r"""Cross-spectra and coherence of the basal force between tiles, against their separation.
 
     For every pair of tiles (i, j) of the run's ``force_tiles`` the cross
-    spectral density C_ij(f) is estimated with :func:`scipy.signal.csd`
-    (Welch's averaged, windowed periodograms). Pairs are grouped by their
+    spectral density C_ij(f) is Welch's estimate (averaged, windowed periodograms): each
+    tile's segment spectra from :func:`scipy.signal.spectrogram`, multiplied pair by pair
+    and averaged as :func:`scipy.signal.csd` does (the same numbers, tested, without its
+    FFTs of both tiles for every pair). Pairs are grouped by their
     separation, streamwise (x) and spanwise (z) apart, since shear makes the
     flow anisotropic; where the cell is periodic in x and z the separation
     is the minimum image. The result is the normalised real coherence
@@ -877,12 +888,25 @@ def tile_coherence(ds, component="force_y", segment_duration=None, *, overlap=0.
     step = nperseg - noverlap
     n_segments = nb * ((length - nperseg) // step + 1)
     x = np.moveaxis(arr[: nb * length], 0, -1).reshape(nx, nz, nb, length)  # (tile_x, tile_z, block, time)
-    options = dict(fs=fs, window=w, nperseg=nperseg, noverlap=noverlap, detrend="constant",
-                   scaling="density", axis=-1, average="mean")
-    f, s = scipy.signal.csd(x, x, **options)  # auto-spectra, (tile_x, tile_z, block, frequency)
-    s = s.real
+    # Each tile's windowed, detrended segment spectra, taken once: Welch's estimate of a
+    # pair's cross-spectral density is the product of the two tiles' spectra averaged over
+    # the segments, doubled for the one-sided spectrum except at the Nyquist bin.  That is
+    # what scipy.signal.csd computes (to round-off, tested), without its FFTs of both
+    # tiles for every pair.
+    f, _, z = scipy.signal.spectrogram(x, fs=fs, window=w, nperseg=nperseg, noverlap=noverlap,
+                                       detrend="constant", scaling="density", axis=-1, mode="complex")
     keep = f > 0
-    f, s = f[keep], s[..., keep]
+    f, z = f[keep], np.ascontiguousarray(z[..., keep, :])  # (tile_x, tile_z, block, frequency, segment)
+    scale = np.full(f.size, 2.0 / z.shape[-1])
+    if nperseg % 2 == 0:
+        scale[-1] /= 2.0  # the Nyquist bin has no negative-frequency twin
+    zc = z.conj()
+
+    def welch_csd(first, second):
+        """Cross-spectral density of tile arrays (..., frequency, segment) -> (..., frequency)."""
+        return np.einsum("...fs,...fs->...f", first, second) * scale
+
+    s = welch_csd(zc, z).real  # auto-spectra, (tile_x, tile_z, block, frequency)
     mx = nx // 2 + 1 if periodic else nx
     mz = nz // 2 + 1 if periodic else nz
     shape = (mx, mz, nb, f.size)
@@ -892,16 +916,21 @@ def tile_coherence(ds, component="force_y", segment_duration=None, *, overlap=0.
     weight = np.zeros((mx, mz))  # pairs summed (ordered offsets, as computed)
     distinct = np.zeros((mx, mz), dtype=np.int64)
     for kx, kz, sx, sz, count in _offsets(nx, nz, periodic):
-        a, b = _pair_views(x, kx, kz, periodic)
         sa, sb = _pair_views(s, kx, kz, periodic)
-        _, c = scipy.signal.csd(a, b, **options)
-        c = c[..., keep]
+        if periodic:  # four rectangles of the grid, so the spectra are never copied by a roll
+            c = np.empty(z.shape[:-1], complex)
+            for rows, cols, rows_b, cols_b in _periodic_blocks(nx, nz, kx, kz):
+                c[rows, cols] = welch_csd(zc[rows, cols], z[rows_b, cols_b])
+        else:
+            a, _ = _pair_views(zc, kx, kz, periodic)
+            _, b = _pair_views(z, kx, kz, periodic)
+            c = welch_csd(a, b)
         cross[sx, sz] += c.real.sum(axis=(0, 1))
         norm[sx, sz] += (0.5 * (sa + sb)).sum(axis=(0, 1))
         c_all, sa_all, sb_all = c.mean(axis=2), sa.mean(axis=2), sb.mean(axis=2)
         with np.errstate(invalid="ignore", divide="ignore"):
             gamma[sx, sz] += (np.abs(c_all) ** 2 / (sa_all * sb_all)).sum(axis=(0, 1))
-        weight[sx, sz] += a.shape[0] * a.shape[1]
+        weight[sx, sz] += sa.shape[0] * sa.shape[1]
         distinct[sx, sz] += count
     with np.errstate(invalid="ignore", divide="ignore"):
         rho = cross.sum(axis=2) / norm.sum(axis=2)
@@ -956,7 +985,7 @@ def tile_coherence(ds, component="force_y", segment_duration=None, *, overlap=0.
             "tile_length_x": px,
             "tile_length_z": pz,
             "tile_area": px * pz,
-            "history": (f"basalseis.analysis.upscale.tile_coherence: scipy.signal.csd of force_tiles ({letter}), "
+            "history": (f"basalseis.analysis.upscale.tile_coherence: Welch cross-spectra of force_tiles ({letter}), "
                         f"{nx} x {nz} tiles, {'minimum-image' if periodic else 'open'} separations, "
                         f"{n_segments} segments of {nperseg / fs:g} s in {nb} blocks"),
         },
