@@ -31,17 +31,16 @@ P_sc and the model, with the field extrapolation; A_c(f) at 4 m^2).
 Files ending ``.partial.nc`` (runs in progress) are never opened; with a
 ``sweep.json`` beside them only runs marked finished are read.
 
-Each run's analysis (tens of seconds for an 8 d plate, several minutes for a 40 d one) is
-kept in ``--cache`` (default ``~/.cache/basalseis/coherence``), keyed by the run file (path,
-size, modification time), ``--segment``, ``--blocks`` and the source of the analysis and of
-the library modules it calls, and written as soon as the run is done: a rerun after new runs
+Each run's analysis (seconds for an 8 d plate, more for a 40 d one: the 48 runs of
+2026-12-22 took about 8 minutes beside the DEM campaign) is kept in ``--cache`` (default
+``~/.cache/basalseis/coherence``), keyed by the run file (path, size, modification time),
+``--segment``, ``--blocks`` and the source of this script and of the library modules it calls, and written as soon as the run is done: a rerun after new runs
 land, or after a stop, analyses only what is new. ``--no-cache`` analyses everything afresh.
 """
 import argparse
 import datetime
 import functools
 import hashlib
-import inspect
 import json
 import math
 import os
@@ -212,9 +211,10 @@ def _cache_key(path, segment, blocks):
 
 @functools.lru_cache(maxsize=None)
 def _code_digest():
-    """Digest of :func:`analyse` and the library modules it calls, read once per process
-    (a file edited while a rerun goes on does not change that rerun's keys)."""
-    h = hashlib.sha256(inspect.getsource(analyse).encode())
+    """Digest of this script (``analyse`` and its helpers) and of the library modules it
+    calls, read once per process (a file edited while a rerun goes on does not change that
+    rerun's keys)."""
+    h = hashlib.sha256(Path(__file__).read_bytes())
     for module in (records, rheology, upscale):
         h.update(Path(module.__file__).read_bytes())
     return h.digest()
@@ -373,8 +373,8 @@ def figure(rows, path):
     bx.set_ylabel("A_c of a 4 m^2 field footprint / d^2 [1]")
     bx.set_title("effective correlation area, lid removed\n(black dotted: one 2 d tile, P_sc)", fontsize=9)
     sizes = sorted({r["size"] for r in rows})
-    bx.legend([Line2D([], [], color="0.3", ls=styles.get(s, ("--", 1.0))[0], lw=styles.get(s, ("--", 1.0))[1])
-               for s in sizes], [f"{s} d plate" for s in sizes], fontsize=7, loc="upper right")
+    handles = [Line2D([], [], color="0.3", ls=ls, lw=lw) for ls, lw in (styles.get(s, ("--", 1.0)) for s in sizes)]
+    bx.legend(handles, [f"{s} d plate" for s in sizes], fontsize=7, loc="upper right")
     bar = fig.colorbar(matplotlib.cm.ScalarMappable(norm=norm, cmap=shown), ax=[ax, bx], pad=0.01,
                        fraction=0.03)
     bar.set_label("log10 I (coarse-grained) [1]")
